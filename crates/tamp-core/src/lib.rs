@@ -1,0 +1,27 @@
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
+
+pub mod control;
+pub mod error;
+pub mod feasibility;
+pub mod geometry;
+pub mod model;
+pub mod planning;
+pub mod testing;
+pub mod types;
+
+pub use control::{Controller, ForceTask, Measurement, Plant, Reference};
+pub use error::{Error, Result};
+pub use feasibility::{FeasibilityPredictor, Prediction};
+pub use geometry::{AllowedCollisions, LinkShape, RobotGeometry, Shape};
+pub use model::{Dynamics, Kinematics};
+pub use planning::{
+    Constraint, MotionCheck, MotionPlanner, MotionValidator, PlanError, PlanStats, Problem,
+    Solution, StateSampler, StateValidator, Termination,
+};
+pub use types::{JointLimits, JointState, Pose};
+
+/// Re-exported so that implementers use the same nalgebra as the traits.
+pub use nalgebra;
+/// Re-exported so that implementers use the same rand as the traits.
+pub use rand;

@@ -1,0 +1,111 @@
+//! Kinematics and dynamics of a serial or tree-shaped robot.
+//!
+//! The convention: a model has `num_links()` links (index 0 is the root) and `dof()`
+//! movable joints, ordered depth-first from the root link with children in file order.
+//! Poses are in the root link's frame. A frame Jacobian is 6 x dof, rows
+//! `[vx, vy, vz, wx, wy, wz]`: the linear velocity of the link frame's origin and the
+//! angular velocity, both in root axes (Pinocchio's `LOCAL_WORLD_ALIGNED`).
+
+use crate::{JointLimits, Pose, Result};
+use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3};
+
+/// Forward kinematics and Jacobians.
+///
+/// Implementations are pure functions of `q`: `&self` methods, safe to call from several
+/// threads, writing into caller-provided buffers so that hot loops do not allocate.
+pub trait Kinematics: Send + Sync {
+    /// Number of movable joints (the length of `q`).
+    fn dof(&self) -> usize;
+    /// Names of the movable joints, in `q` order.
+    fn joint_names(&self) -> &[String];
+    /// Limits of the movable joints, in `q` order.
+    fn joint_limits(&self) -> &[JointLimits];
+    /// Names of all links; index 0 is the root.
+    fn link_names(&self) -> &[String];
+    /// Number of links.
+    fn num_links(&self) -> usize {
+        self.link_names().len()
+    }
+    /// Index of the link called `name`.
+    fn link_index(&self, name: &str) -> Option<usize> {
+        self.link_names().iter().position(|n| n == name)
+    }
+    /// Writes the pose of every link (root frame) for configuration `q` into `poses`
+    /// (length `num_links()`).
+    fn link_poses(&self, q: &[f64], poses: &mut [Pose]) -> Result<()>;
+    /// Writes the 6 x dof frame Jacobian of link `link` at `q` into `jac` (resized to
+    /// 6 x dof if it has another number of columns).
+    fn jacobian(&self, q: &[f64], link: usize, jac: &mut Matrix6xX<f64>) -> Result<()>;
+
+    /// Convenience: the pose of one link (allocates a pose buffer).
+    fn link_pose(&self, q: &[f64], link: usize) -> Result<Pose> {
+        let mut poses = vec![Pose::identity(); self.num_links()];
+        self.link_poses(q, &mut poses)?;
+        poses
+            .get(link)
+            .copied()
+            .ok_or(crate::Error::IndexOutOfRange {
+                what: "link",
+                index: link,
+                len: poses.len(),
+            })
+    }
+}
+
+/// Rigid-body dynamics: `M(q) qdd + C(q, qd) qd + g(q) = tau`.
+///
+/// Rotor armature, where the model has it, is part of `M`'s diagonal.
+pub trait Dynamics: Kinematics {
+    /// Gravity vector in root axes (m/s^2), e.g. `[0, 0, -9.81]`.
+    fn gravity_vector(&self) -> Vector3<f64>;
+    /// Joint-space mass matrix `M(q)` into `m` (dof x dof, resized if needed).
+    fn mass_matrix(&self, q: &[f64], m: &mut DMatrix<f64>) -> Result<()>;
+    /// Inverse dynamics `tau = M qdd + C qd + g` (RNEA) into `tau`.
+    fn inverse_dynamics(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        tau: &mut DVector<f64>,
+    ) -> Result<()>;
+    /// Generalised gravity `g(q)` into `g`.
+    fn gravity(&self, q: &[f64], g: &mut DVector<f64>) -> Result<()> {
+        let n = self.dof();
+        let zeros = vec![0.0; n];
+        self.inverse_dynamics(q, &zeros, &zeros, g)
+    }
+    /// Bias forces `C(q, qd) qd + g(q)` into `b`.
+    fn bias_forces(&self, q: &[f64], qd: &[f64], b: &mut DVector<f64>) -> Result<()> {
+        let zeros = vec![0.0; self.dof()];
+        self.inverse_dynamics(q, qd, &zeros, b)
+    }
+    /// Coriolis and centrifugal torques `C(q, qd) qd` into `c`.
+    fn coriolis(&self, q: &[f64], qd: &[f64], c: &mut DVector<f64>) -> Result<()> {
+        let mut g = DVector::zeros(self.dof());
+        self.gravity(q, &mut g)?;
+        self.bias_forces(q, qd, c)?;
+        *c -= g;
+        Ok(())
+    }
+    /// Forward dynamics `qdd = M^-1 (tau - C qd - g)` into `qdd`.
+    fn forward_dynamics(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        qdd: &mut DVector<f64>,
+    ) -> Result<()> {
+        let n = self.dof();
+        crate::error::check_vector("tau", tau, n)?;
+        let mut m = DMatrix::zeros(n, n);
+        self.mass_matrix(q, &mut m)?;
+        let mut b = DVector::zeros(n);
+        self.bias_forces(q, qd, &mut b)?;
+        let rhs = DVector::from_column_slice(tau) - b;
+        let chol = m.cholesky().ok_or_else(|| {
+            crate::Error::Numerical("mass matrix is not positive definite".into())
+        })?;
+        *qdd = chol.solve(&rhs);
+        Ok(())
+    }
+}

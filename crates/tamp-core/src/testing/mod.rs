@@ -1,0 +1,13 @@
+//! Reusable checks and test doubles.
+//!
+//! Any implementation of the tamp-core traits can run these checks in its own tests
+//! (conformance suites, after OMPL), and any crate can test against the doubles without
+//! depending on a sibling implementation.
+
+mod doubles;
+mod model_checks;
+
+pub use doubles::{DiscWorld, TwoLinkArm};
+pub use model_checks::{
+    check_dynamics_identities, check_jacobian_fd, DynamicsReport, JacobianReport,
+};
