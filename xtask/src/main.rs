@@ -1,1 +1,35 @@
-fn main() {}
+//! `cargo xtask`: the project's commands (evaluation, training, benchmarks, model
+//! inspection). Each subcommand lives in its own module; this file only wires them.
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+mod kin;
+
+/// The clear-and-wipe project's commands.
+#[derive(Parser)]
+#[command(name = "cargo xtask", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Inspect a robot model: pose, Jacobian and dynamics of one frame as JSON.
+    Kin(kin::Args),
+}
+
+/// The repository root (the parent of this crate's folder).
+pub fn repo_root() -> PathBuf {
+    let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    manifest.parent().map(PathBuf::from).unwrap_or(manifest)
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Kin(args) => kin::run(args),
+    }
+}
