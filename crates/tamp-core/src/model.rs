@@ -109,3 +109,50 @@ pub trait Dynamics: Kinematics {
         Ok(())
     }
 }
+
+/// A solution found by an inverse-kinematics solver.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IkSolution {
+    /// Joint positions (within limits).
+    pub q: Vec<f64>,
+    /// Distance between the reached and the target position (m).
+    pub position_error: f64,
+    /// Angle between the reached and the target orientation (rad).
+    pub orientation_error: f64,
+    /// Solver iterations used, all restarts together.
+    pub iterations: u32,
+}
+
+/// Why an inverse-kinematics query failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum IkError {
+    /// No restart converged within tolerance; the best attempt is attached.
+    #[error(
+        "no IK solution within tolerance (best: {:.2e} m, {:.2e} rad)",
+        best.position_error,
+        best.orientation_error
+    )]
+    NotConverged {
+        /// The closest configuration found.
+        best: IkSolution,
+    },
+    /// The query itself was malformed (non-finite target, wrong seed length).
+    #[error("bad IK query: {0}")]
+    BadQuery(#[from] crate::Error),
+}
+
+/// Inverse kinematics of one tool frame of an arm: a configuration placing the tool at
+/// `target` (root frame), position and orientation.
+pub trait InverseKinematics: Send + Sync {
+    /// Number of joints of the solutions.
+    fn dof(&self) -> usize;
+    /// Solves for `target`, starting from `seed` when given (then from random
+    /// restarts drawn from `rng`).
+    fn solve(
+        &self,
+        target: &Pose,
+        seed: Option<&[f64]>,
+        rng: &mut dyn rand::Rng,
+    ) -> Result<IkSolution, IkError>;
+}
