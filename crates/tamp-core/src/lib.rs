@@ -7,6 +7,7 @@ pub mod feasibility;
 pub mod geometry;
 pub mod model;
 pub mod planning;
+pub mod scene;
 pub mod testing;
 pub mod types;
 
