@@ -6,8 +6,10 @@
 
 mod doubles;
 mod model_checks;
+mod planner;
 
 pub use doubles::{DiscWorld, TwoLinkArm};
+pub use planner::{PlaneConstraint, PlannerCase, PlannerReport, PlannerSuite};
 pub use model_checks::{
     check_dynamics_identities, check_jacobian_fd, DynamicsReport, JacobianReport,
 };
