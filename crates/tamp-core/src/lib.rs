@@ -8,6 +8,7 @@ pub mod geometry;
 pub mod model;
 pub mod planning;
 pub mod scene;
+pub mod task;
 pub mod testing;
 pub mod types;
 

@@ -13,3 +13,4 @@ pub use planner::{PlaneConstraint, PlannerCase, PlannerReport, PlannerSuite};
 pub use model_checks::{
     check_dynamics_identities, check_jacobian_fd, DynamicsReport, JacobianReport,
 };
+pub mod task_double;

@@ -1,0 +1,1025 @@
+//! The task planner: a random tree over task states whose transitions are pruned by
+//! feasibility rules before any motion is planned (the paper's Algorithm 1).
+//!
+//! Each iteration picks a node (with probability [`TaskPlannerConfig::greedy`] one of
+//! the most advanced nodes, otherwise any node uniformly), picks a transition that
+//! applies there and samples its continuous variables (grasp mode, tilt and slide;
+//! place x, y and yaw; wipe direction). The enabled rules then run in order, cheapest
+//! first, stopping at the first that fails: the swept box over a strip, the object /
+//! tool collision at the target, and the robot-scope reachability prediction. Only a
+//! transition that passes them all is motion-planned (IK, then a free motion and, for
+//! a wipe, the constrained strip motion); a node is added when the motion is found,
+//! and the search stops at the first state with every strip wiped, or at the timeout.
+
+use super::grasp::{GraspParams, grasp_modes, grasp_pose};
+use super::interfaces::{PathTimer, StripPlanner, TaskGeometry};
+use super::spec::{ArmId, TaskSpec};
+use super::state::{ObstacleState, TaskState, Transition};
+use crate::planning::{MotionPlanner, MotionValidator, Problem, Termination, uniform01};
+use crate::{FeasibilityPredictor, InverseKinematics, Kinematics, Pose};
+use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use rand::Rng;
+use std::time::{Duration, Instant};
+
+/// One arm as the planner uses it: kinematics, IK of its tool and, optionally, a
+/// reachability predictor (robot-scope rule). Poses given to `ik` and `predictor` are
+/// in the arm's base frame.
+#[derive(Clone, Copy)]
+pub struct ArmModels<'a> {
+    /// Kinematic model (base frame = the model's root).
+    pub kinematics: &'a dyn Kinematics,
+    /// IK of the tool link.
+    pub ik: &'a dyn InverseKinematics,
+    /// Index of the tool link in `kinematics`.
+    pub tool_link: usize,
+    /// Reachability predictor for tool poses, if any.
+    pub predictor: Option<&'a dyn FeasibilityPredictor>,
+}
+
+/// Which feasibility rules run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RuleSwitches {
+    /// The 5 cm swept box over a strip (wipe, place).
+    pub swept_box: bool,
+    /// Object / tool collision at the transition's target.
+    pub object_tool: bool,
+    /// Reachability prediction of the tool pose.
+    pub robot_scope: bool,
+}
+
+impl RuleSwitches {
+    /// Every rule on.
+    pub const ALL: RuleSwitches = RuleSwitches {
+        swept_box: true,
+        object_tool: true,
+        robot_scope: true,
+    };
+    /// Every rule off (the paper's "without prediction").
+    pub const NONE: RuleSwitches = RuleSwitches {
+        swept_box: false,
+        object_tool: false,
+        robot_scope: false,
+    };
+}
+
+/// Planner settings. Per-motion limits are iteration caps (so that a plan is the same
+/// for a seed on any machine) with a wall-clock safety net.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskPlannerConfig {
+    /// Whole-job timeout.
+    pub timeout: Duration,
+    /// Iteration cap of one free motion plan.
+    pub motion_iterations: u64,
+    /// Wall-clock safety net of one free motion plan (paper: 1 s).
+    pub motion_timeout: Duration,
+    /// Wall-clock limit of one constrained strip motion (paper: 2 s).
+    pub strip_timeout: Duration,
+    /// Valid IK solutions collected as the goal set of one motion.
+    pub ik_goals: usize,
+    /// IK calls tried per target.
+    pub ik_attempts: usize,
+    /// Probability of expanding one of the most advanced nodes.
+    pub greedy: f64,
+    /// Rules that run.
+    pub rules: RuleSwitches,
+    /// Tool speed along a strip (m/s).
+    pub wipe_speed: f64,
+    /// Cap on the number of tree nodes.
+    pub max_nodes: usize,
+}
+
+impl Default for TaskPlannerConfig {
+    fn default() -> Self {
+        Self {
+            timeout: Duration::from_secs(10),
+            motion_iterations: 3000,
+            motion_timeout: Duration::from_secs(1),
+            strip_timeout: Duration::from_secs(2),
+            ik_goals: 2,
+            ik_attempts: 4,
+            greedy: 0.7,
+            rules: RuleSwitches::ALL,
+            wipe_speed: 0.1,
+            max_nodes: 100_000,
+        }
+    }
+}
+
+/// How often a rule ran and pruned, and the time it took.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RuleStats {
+    /// Times the rule was evaluated.
+    pub runs: u64,
+    /// Times it rejected the transition.
+    pub prunes: u64,
+    /// Total time spent in it.
+    pub time: Duration,
+}
+
+/// Statistics of one planning run.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TaskStats {
+    /// Transitions sampled.
+    pub sampled: u64,
+    /// Transitions that passed the rules and were motion-planned.
+    pub motion_plans: u64,
+    /// Motion plans that found a motion.
+    pub motion_successes: u64,
+    /// Tree nodes (the root included).
+    pub nodes: usize,
+    /// Swept-box rule.
+    pub swept_box: RuleStats,
+    /// Object / tool rule.
+    pub object_tool: RuleStats,
+    /// Robot-scope rule.
+    pub robot_scope: RuleStats,
+    /// Time in motion planning (IK, free and constrained motions).
+    pub motion_time: Duration,
+    /// Whole planning time.
+    pub time: Duration,
+}
+
+/// What a segment of the plan does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SegmentKind {
+    /// A free motion (nothing held).
+    Transit,
+    /// A motion carrying obstacle `obstacle`.
+    Transfer {
+        /// The held obstacle.
+        obstacle: usize,
+    },
+    /// The wiper descends from hover onto the start of `strip`.
+    Approach {
+        /// The strip.
+        strip: usize,
+    },
+    /// The constrained motion along `strip`, in contact.
+    Wipe {
+        /// The strip.
+        strip: usize,
+    },
+    /// The wiper lifts off at the end of `strip`.
+    Retreat {
+        /// The strip.
+        strip: usize,
+    },
+}
+
+/// One motion of one arm.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Segment {
+    /// The arm that moves.
+    pub arm: ArmId,
+    /// What the motion does.
+    pub kind: SegmentKind,
+    /// Joint waypoints; consecutive ones are joined by validated straight segments.
+    pub path: Vec<Vec<f64>>,
+    /// Time of each waypoint from the segment's start (s).
+    pub times: Vec<f64>,
+}
+
+impl Segment {
+    /// Duration (s).
+    pub fn duration(&self) -> f64 {
+        self.times.last().copied().unwrap_or(0.0)
+    }
+}
+
+/// One transition of the plan with its motions and the state it leads to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanStep {
+    /// The transition.
+    pub transition: Transition,
+    /// Its motions, in order.
+    pub segments: Vec<Segment>,
+    /// The task state after it.
+    pub state: TaskState,
+}
+
+/// A solved job: the steps from the initial state to a goal state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskPlan {
+    /// The initial state.
+    pub initial: TaskState,
+    /// The steps, in order.
+    pub steps: Vec<PlanStep>,
+    /// Statistics of the search.
+    pub stats: TaskStats,
+}
+
+impl TaskPlan {
+    /// Every segment, in order.
+    pub fn segments(&self) -> impl Iterator<Item = &Segment> {
+        self.steps.iter().flat_map(|s| s.segments.iter())
+    }
+    /// Number of obstacle moves (place transitions).
+    pub fn obstacle_moves(&self) -> usize {
+        self.steps
+            .iter()
+            .filter(|s| matches!(s.transition, Transition::Place { .. }))
+            .count()
+    }
+}
+
+/// Why a job has no plan.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TaskError {
+    /// The task description is malformed.
+    #[error("invalid task: {0}")]
+    InvalidSpec(#[from] crate::Error),
+    /// The initial state is invalid (an arm in collision at its start).
+    #[error("the {arm} arm's initial configuration is invalid")]
+    InvalidStart {
+        /// The arm.
+        arm: &'static str,
+    },
+    /// An obstacle lies on a strip and has no grasp region (every face too wide).
+    #[error(
+        "obstacle `{obstacle}` blocks strip {strip} and cannot be grasped (no face {max_width} m wide or less)"
+    )]
+    Ungraspable {
+        /// The obstacle's name.
+        obstacle: String,
+        /// A strip it blocks.
+        strip: usize,
+        /// The widest face the gripper takes.
+        max_width: f64,
+    },
+    /// No plan before the timeout; `cause` names what never succeeded, when known.
+    #[error("no plan within {:.2} s ({} motion plans): {cause}", stats.time.as_secs_f64(), stats.motion_plans)]
+    Timeout {
+        /// Statistics of the search.
+        stats: Box<TaskStats>,
+        /// The most likely reason.
+        cause: FailureCause,
+    },
+}
+
+/// The most likely reason a search timed out.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FailureCause {
+    /// No grasp of this blocking obstacle was ever planned.
+    #[error("obstacle `{0}` could never be grasped")]
+    NoGrasp(String),
+    /// No free place on the surface for this obstacle passed the rules.
+    #[error("no free place was found for obstacle `{0}`")]
+    NoFreePlace(String),
+    /// This strip could never be wiped.
+    #[error("strip {0} could never be wiped")]
+    StripUnreachable(usize),
+    /// Nothing more specific is known.
+    #[error("search exhausted")]
+    Unknown,
+}
+
+struct Node {
+    state: TaskState,
+    parent: Option<usize>,
+    step: Option<PlanStep>,
+    score: u32,
+}
+
+/// Per-obstacle and per-strip success counters, for the failure cause.
+#[derive(Default)]
+struct Progress {
+    grasped: Vec<u64>,
+    place_passed: Vec<u64>,
+    strip_wiped: Vec<u64>,
+}
+
+/// The clear-and-wipe task planner.
+pub struct TaskPlanner<'a> {
+    spec: &'a TaskSpec,
+    arms: [ArmModels<'a>; 2],
+    geometry: &'a dyn TaskGeometry,
+    strip_planner: &'a dyn StripPlanner,
+    timer: &'a dyn PathTimer,
+    config: TaskPlannerConfig,
+}
+
+impl<'a> TaskPlanner<'a> {
+    /// A planner for `spec` with the arms' models (indexed by [`ArmId::index`]), the
+    /// world's geometry, a constrained strip planner and a path timer.
+    pub fn new(
+        spec: &'a TaskSpec,
+        arms: [ArmModels<'a>; 2],
+        geometry: &'a dyn TaskGeometry,
+        strip_planner: &'a dyn StripPlanner,
+        timer: &'a dyn PathTimer,
+        config: TaskPlannerConfig,
+    ) -> Self {
+        Self {
+            spec,
+            arms,
+            geometry,
+            strip_planner,
+            timer,
+            config,
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &TaskPlannerConfig {
+        &self.config
+    }
+
+    fn tool_pose(&self, arm: ArmId, q: &[f64]) -> Option<Pose> {
+        let m = &self.arms[arm.index()];
+        let local = m.kinematics.link_pose(q, m.tool_link).ok()?;
+        Some(self.spec.arms[arm.index()].base * local)
+    }
+
+    fn strip_clear_now(&self, state: &TaskState, k: usize) -> bool {
+        self.geometry.strip_clear(state, k, self.spec.swept_height)
+    }
+
+    fn score(&self, state: &TaskState) -> u32 {
+        let mut s = 0;
+        for (k, w) in state.wiped.iter().enumerate() {
+            if *w {
+                s += 3;
+            } else if self.strip_clear_now(state, k) {
+                s += 1;
+            }
+        }
+        s
+    }
+
+    /// Plans the whole job, drawing every random choice from `rng`.
+    pub fn plan(
+        &self,
+        motion: &mut dyn MotionPlanner,
+        rng: &mut dyn Rng,
+    ) -> Result<TaskPlan, TaskError> {
+        let start = Instant::now();
+        let deadline = start + self.config.timeout;
+        self.spec.validate()?;
+        let initial = TaskState::initial(self.spec);
+        for arm in ArmId::BOTH {
+            let v = self.geometry.motion_validator(&initial, arm);
+            if !v.is_valid(initial.arm(arm)) {
+                return Err(TaskError::InvalidStart { arm: arm.name() });
+            }
+        }
+        for (k, _) in self.spec.strips.iter().enumerate() {
+            for (i, o) in self.spec.obstacles.iter().enumerate() {
+                let mut only = initial.clone();
+                for (j, st) in only.obstacles.iter_mut().enumerate() {
+                    if j != i {
+                        // move the others far away to test obstacle i alone
+                        *st = ObstacleState::Resting {
+                            pose: Pose::translation(1e6, 1e6, -1e6),
+                        };
+                    }
+                }
+                if !self.strip_clear_now(&only, k)
+                    && grasp_modes(&o.size, &self.spec.grasp).is_empty()
+                {
+                    return Err(TaskError::Ungraspable {
+                        obstacle: o.name.clone(),
+                        strip: k,
+                        max_width: self.spec.grasp.max_width,
+                    });
+                }
+            }
+        }
+        let mut stats = TaskStats::default();
+        let mut progress = Progress {
+            grasped: vec![0; self.spec.obstacles.len()],
+            place_passed: vec![0; self.spec.obstacles.len()],
+            strip_wiped: vec![0; self.spec.strips.len()],
+        };
+        let mut nodes = vec![Node {
+            score: self.score(&initial),
+            state: initial.clone(),
+            parent: None,
+            step: None,
+        }];
+        if initial.is_goal() {
+            stats.nodes = 1;
+            stats.time = start.elapsed();
+            return Ok(TaskPlan {
+                initial,
+                steps: vec![],
+                stats,
+            });
+        }
+        let mut best_score = nodes[0].score;
+        let mut best: Vec<usize> = vec![0];
+        loop {
+            if Instant::now() >= deadline || nodes.len() >= self.config.max_nodes {
+                stats.nodes = nodes.len();
+                stats.time = start.elapsed();
+                let cause = self.failure_cause(&initial, &progress);
+                return Err(TaskError::Timeout {
+                    stats: Box::new(stats),
+                    cause,
+                });
+            }
+            let pick = if uniform01(rng) < self.config.greedy {
+                best[(rng.next_u64() % best.len() as u64) as usize]
+            } else {
+                (rng.next_u64() % nodes.len() as u64) as usize
+            };
+            let parent = nodes[pick].state.clone();
+            let Some(transition) = self.sample_transition(&parent, rng) else {
+                continue;
+            };
+            stats.sampled += 1;
+            if !self.rules_pass(&parent, &transition, &mut stats, &mut progress) {
+                continue;
+            }
+            stats.motion_plans += 1;
+            let t0 = Instant::now();
+            let result = self.plan_transition(&parent, &transition, motion, rng, deadline);
+            stats.motion_time += t0.elapsed();
+            let Some(step) = result else {
+                continue;
+            };
+            stats.motion_successes += 1;
+            match &transition {
+                Transition::Grasp { obstacle, .. } => progress.grasped[*obstacle] += 1,
+                Transition::Wipe { strip, .. } => progress.strip_wiped[*strip] += 1,
+                _ => {}
+            }
+            let score = self.score(&step.state);
+            let goal = step.state.is_goal();
+            nodes.push(Node {
+                state: step.state.clone(),
+                parent: Some(pick),
+                step: Some(step),
+                score,
+            });
+            let id = nodes.len() - 1;
+            if score > best_score {
+                best_score = score;
+                best.clear();
+            }
+            if score == best_score {
+                best.push(id);
+            }
+            if goal {
+                stats.nodes = nodes.len();
+                stats.time = start.elapsed();
+                let mut steps = Vec::new();
+                let mut cur = Some(id);
+                while let Some(c) = cur {
+                    let node = &mut nodes[c];
+                    if let Some(s) = node.step.take() {
+                        steps.push(s);
+                    }
+                    cur = node.parent;
+                }
+                steps.reverse();
+                return Ok(TaskPlan {
+                    initial,
+                    steps,
+                    stats,
+                });
+            }
+        }
+    }
+
+    fn failure_cause(&self, initial: &TaskState, progress: &Progress) -> FailureCause {
+        for (k, _) in self.spec.strips.iter().enumerate() {
+            if self.strip_clear_now(initial, k) {
+                continue;
+            }
+            for (i, o) in self.spec.obstacles.iter().enumerate() {
+                let mut only = initial.clone();
+                for (j, st) in only.obstacles.iter_mut().enumerate() {
+                    if j != i {
+                        *st = ObstacleState::Resting {
+                            pose: Pose::translation(1e6, 1e6, -1e6),
+                        };
+                    }
+                }
+                if self.strip_clear_now(&only, k) {
+                    continue;
+                }
+                if progress.grasped[i] == 0 {
+                    return FailureCause::NoGrasp(o.name.clone());
+                }
+                if progress.place_passed[i] == 0 {
+                    return FailureCause::NoFreePlace(o.name.clone());
+                }
+            }
+        }
+        match progress.strip_wiped.iter().position(|n| *n == 0) {
+            Some(k) => FailureCause::StripUnreachable(k),
+            None => FailureCause::Unknown,
+        }
+    }
+
+    fn at_home(&self, state: &TaskState, arm: ArmId) -> bool {
+        state
+            .arm(arm)
+            .iter()
+            .zip(&self.spec.arms[arm.index()].home)
+            .all(|(a, b)| (a - b).abs() < 1e-9)
+    }
+
+    /// Picks a transition applicable at `state` uniformly among the kinds that apply,
+    /// and samples its continuous variables.
+    fn sample_transition(&self, state: &TaskState, rng: &mut dyn Rng) -> Option<Transition> {
+        let mut options: Vec<u8> = Vec::with_capacity(8);
+        const GRASP: u8 = 0;
+        const PLACE: u8 = 1;
+        const WIPE: u8 = 2;
+        const HOME_WIPER: u8 = 3;
+        const HOME_GRIPPER: u8 = 4;
+        let held = state.held();
+        let resting: Vec<usize> = (0..state.obstacles.len())
+            .filter(|i| matches!(state.obstacles[*i], ObstacleState::Resting { .. }))
+            .filter(|i| !grasp_modes(&self.spec.obstacles[*i].size, &self.spec.grasp).is_empty())
+            .collect();
+        let unwiped: Vec<usize> = (0..state.wiped.len())
+            .filter(|k| !state.wiped[*k])
+            .collect();
+        match held {
+            Some(_) => options.push(PLACE),
+            None => {
+                if !resting.is_empty() {
+                    options.push(GRASP);
+                }
+                if !self.at_home(state, ArmId::Gripper) {
+                    options.push(HOME_GRIPPER);
+                }
+            }
+        }
+        if !unwiped.is_empty() {
+            options.push(WIPE);
+        }
+        if !self.at_home(state, ArmId::Wiper) {
+            options.push(HOME_WIPER);
+        }
+        if options.is_empty() {
+            return None;
+        }
+        let choice = options[(rng.next_u64() % options.len() as u64) as usize];
+        Some(match choice {
+            GRASP => {
+                let obstacle = resting[(rng.next_u64() % resting.len() as u64) as usize];
+                let modes = grasp_modes(&self.spec.obstacles[obstacle].size, &self.spec.grasp);
+                let (mode, slide_half) = modes[(rng.next_u64() % modes.len() as u64) as usize];
+                let max_tilt = self.spec.grasp.max_tilt;
+                Transition::Grasp {
+                    obstacle,
+                    params: GraspParams {
+                        mode,
+                        tilt: (2.0 * uniform01(rng) - 1.0) * max_tilt,
+                        slide: (2.0 * uniform01(rng) - 1.0) * slide_half,
+                    },
+                }
+            }
+            PLACE => {
+                let obstacle = held?;
+                let s = &self.spec.surface;
+                let u = (2.0 * uniform01(rng) - 1.0) * s.half_size[0];
+                let v = (2.0 * uniform01(rng) - 1.0) * s.half_size[1];
+                let p = s.point(u, v);
+                Transition::Place {
+                    obstacle,
+                    x: p.x,
+                    y: p.y,
+                    yaw: (2.0 * uniform01(rng) - 1.0) * std::f64::consts::PI,
+                }
+            }
+            WIPE => Transition::Wipe {
+                strip: unwiped[(rng.next_u64() % unwiped.len() as u64) as usize],
+                flip: rng.next_u64() % 2 == 1,
+            },
+            HOME_WIPER => Transition::Home { arm: ArmId::Wiper },
+            _ => Transition::Home {
+                arm: ArmId::Gripper,
+            },
+        })
+    }
+
+    /// World pose of an obstacle placed by `Place { x, y, yaw }`: the face that pointed
+    /// down when perceived keeps pointing down, its centre on the surface.
+    pub fn place_pose(&self, obstacle: usize, x: f64, y: f64, yaw: f64) -> Pose {
+        let o = &self.spec.obstacles[obstacle];
+        let r0 = o.initial.rotation;
+        let r = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw) * r0;
+        // half extent along the axis that points down
+        let down = r0.inverse() * Vector3::z();
+        let half =
+            0.5 * (o.size.x * down.x.abs() + o.size.y * down.y.abs() + o.size.z * down.z.abs());
+        Pose::from_parts(
+            Translation3::new(x, y, self.spec.surface.height() + half),
+            r,
+        )
+    }
+
+    fn hover(&self, pose: &Pose) -> Pose {
+        Pose::from_parts(
+            Translation3::new(0.0, 0.0, self.spec.hover) * pose.translation,
+            pose.rotation,
+        )
+    }
+
+    /// Tool targets of a transition (world frame), the first being the motion's goal.
+    fn targets(&self, state: &TaskState, t: &Transition) -> Vec<Pose> {
+        match t {
+            Transition::Grasp { obstacle, params } => {
+                let o = &self.spec.obstacles[*obstacle];
+                let ObstacleState::Resting { pose } = &state.obstacles[*obstacle] else {
+                    return vec![];
+                };
+                vec![pose * grasp_pose(&o.size, params, &self.spec.grasp)]
+            }
+            Transition::Place {
+                obstacle,
+                x,
+                y,
+                yaw,
+            } => {
+                let ObstacleState::Held { grasp, .. } = &state.obstacles[*obstacle] else {
+                    return vec![];
+                };
+                vec![self.place_pose(*obstacle, *x, *y, *yaw) * grasp]
+            }
+            Transition::Wipe { strip, flip } => {
+                let s = &self.spec.strips[*strip];
+                vec![s.tool_pose(&s.start, *flip), s.tool_pose(&s.end, *flip)]
+            }
+            Transition::Home { .. } => vec![],
+        }
+    }
+
+    fn rules_pass(
+        &self,
+        state: &TaskState,
+        t: &Transition,
+        stats: &mut TaskStats,
+        progress: &mut Progress,
+    ) -> bool {
+        let rules = self.config.rules;
+        let targets = self.targets(state, t);
+        if !matches!(t, Transition::Home { .. }) && targets.is_empty() {
+            return false;
+        }
+        // 1. swept box
+        if rules.swept_box {
+            let t0 = Instant::now();
+            let ok = match t {
+                Transition::Wipe { strip, .. } => {
+                    self.geometry
+                        .strip_clear(state, *strip, self.spec.swept_height)
+                }
+                Transition::Place {
+                    obstacle,
+                    x,
+                    y,
+                    yaw,
+                } => {
+                    let pose = self.place_pose(*obstacle, *x, *y, *yaw);
+                    (0..state.wiped.len())
+                        .filter(|k| !state.wiped[*k])
+                        .all(|k| {
+                            self.geometry.obstacle_clear_of_strip(
+                                *obstacle,
+                                &pose,
+                                k,
+                                self.spec.swept_height,
+                            )
+                        })
+                }
+                _ => true,
+            };
+            record(
+                &mut stats.swept_box,
+                t0,
+                ok,
+                matches!(t, Transition::Wipe { .. } | Transition::Place { .. }),
+            );
+            if !ok {
+                return false;
+            }
+        }
+        // 2. object / tool at the target
+        if rules.object_tool {
+            let t0 = Instant::now();
+            let ok = match t {
+                Transition::Grasp { obstacle, .. } => {
+                    self.geometry.grasp_clear(state, *obstacle, &targets[0])
+                }
+                Transition::Place {
+                    obstacle,
+                    x,
+                    y,
+                    yaw,
+                } => {
+                    let pose = self.place_pose(*obstacle, *x, *y, *yaw);
+                    self.geometry.place_clear(state, *obstacle, &pose)
+                }
+                Transition::Wipe { .. } => self.geometry.wiper_clear(state, &targets[0]),
+                Transition::Home { .. } => true,
+            };
+            record(
+                &mut stats.object_tool,
+                t0,
+                ok,
+                !matches!(t, Transition::Home { .. }),
+            );
+            if !ok {
+                return false;
+            }
+        }
+        if let Transition::Place { obstacle, .. } = t {
+            progress.place_passed[*obstacle] += 1;
+        }
+        // 3. robot scope: every target reachable
+        let arm = t.arm();
+        if let (true, Some(pred)) = (rules.robot_scope, self.arms[arm.index()].predictor)
+            && !targets.is_empty()
+        {
+            let t0 = Instant::now();
+            let base_inv = self.spec.arms[arm.index()].base.inverse();
+            let ok = targets
+                .iter()
+                .all(|p| pred.predict(&(base_inv * p)).feasible);
+            record(&mut stats.robot_scope, t0, ok, true);
+            if !ok {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// IK goals for `arm` at world tool pose `target`: up to `ik_goals` valid ones.
+    fn ik_goals(
+        &self,
+        arm: ArmId,
+        target: &Pose,
+        seed: &[f64],
+        validator: &dyn MotionValidator,
+        rng: &mut dyn Rng,
+    ) -> Vec<Vec<f64>> {
+        let m = &self.arms[arm.index()];
+        let local = self.spec.arms[arm.index()].base.inverse() * target;
+        let mut goals: Vec<Vec<f64>> = Vec::new();
+        for attempt in 0..self.config.ik_attempts {
+            let s = if attempt == 0 { Some(seed) } else { None };
+            if let Ok(sol) = m.ik.solve(&local, s, rng)
+                && validator.is_valid(&sol.q)
+                && !goals.iter().any(|g| dist(g, &sol.q) < 1e-3)
+            {
+                goals.push(sol.q);
+                if goals.len() >= self.config.ik_goals {
+                    break;
+                }
+            }
+        }
+        goals
+    }
+
+    fn free_motion(
+        &self,
+        start: &[f64],
+        goals: Vec<Vec<f64>>,
+        validator: &dyn MotionValidator,
+        motion: &mut dyn MotionPlanner,
+        rng: &mut dyn Rng,
+        deadline: Instant,
+    ) -> Option<Vec<Vec<f64>>> {
+        if goals.is_empty() {
+            return None;
+        }
+        let term = Termination::timeout(self.config.motion_timeout)
+            .with_max_iterations(self.config.motion_iterations);
+        let term = match deadline.checked_duration_since(Instant::now()) {
+            Some(left) => term.with_timeout(left),
+            None => return None,
+        };
+        motion.clear();
+        motion
+            .solve(
+                &Problem {
+                    start: start.to_vec(),
+                    goals,
+                },
+                validator,
+                &term,
+                rng,
+            )
+            .ok()
+            .map(|s| s.path)
+    }
+
+    fn segment(&self, arm: ArmId, kind: SegmentKind, path: Vec<Vec<f64>>) -> Segment {
+        let limits = self.arms[arm.index()].kinematics.joint_limits();
+        let times = match kind {
+            SegmentKind::Wipe { .. } => {
+                // constant tool speed along the strip
+                let mut t = vec![0.0];
+                let mut prev = self.tool_pose(arm, &path[0]);
+                for q in &path[1..] {
+                    let cur = self.tool_pose(arm, q);
+                    let d = match (&prev, &cur) {
+                        (Some(a), Some(b)) => (b.translation.vector - a.translation.vector).norm(),
+                        _ => 0.0,
+                    };
+                    let last = t.last().copied().unwrap_or(0.0);
+                    t.push(last + d / self.config.wipe_speed);
+                    prev = cur;
+                }
+                t
+            }
+            _ => self.timer.time_path(&path, limits),
+        };
+        Segment {
+            arm,
+            kind,
+            path,
+            times,
+        }
+    }
+
+    /// Plans the motions of a transition; `None` when no motion was found.
+    fn plan_transition(
+        &self,
+        state: &TaskState,
+        t: &Transition,
+        motion: &mut dyn MotionPlanner,
+        rng: &mut dyn Rng,
+        deadline: Instant,
+    ) -> Option<PlanStep> {
+        let arm = t.arm();
+        let validator = self.geometry.motion_validator(state, arm);
+        let start = state.arm(arm).to_vec();
+        let mut next = state.clone();
+        let mut segments = Vec::new();
+        match t {
+            Transition::Home { arm } => {
+                let home = self.spec.arms[arm.index()].home.clone();
+                let kind = match (arm, state.held()) {
+                    (ArmId::Gripper, Some(o)) => SegmentKind::Transfer { obstacle: o },
+                    _ => SegmentKind::Transit,
+                };
+                let path = self.free_motion(
+                    &start,
+                    vec![home.clone()],
+                    &*validator,
+                    motion,
+                    rng,
+                    deadline,
+                )?;
+                segments.push(self.segment(*arm, kind, path));
+                next.arms[arm.index()] = home;
+            }
+            Transition::Grasp { obstacle, params } => {
+                let target = self.targets(state, t).into_iter().next()?;
+                let goals = self.ik_goals(arm, &target, &start, &*validator, rng);
+                let path = self.free_motion(&start, goals, &*validator, motion, rng, deadline)?;
+                let q_end = path.last()?.clone();
+                segments.push(self.segment(arm, SegmentKind::Transit, path));
+                let ObstacleState::Resting { pose } = &state.obstacles[*obstacle] else {
+                    return None;
+                };
+                let tool = self.tool_pose(arm, &q_end)?;
+                next.obstacles[*obstacle] = ObstacleState::Held {
+                    grasp: pose.inverse() * tool,
+                    params: *params,
+                };
+                next.arms[arm.index()] = q_end;
+            }
+            Transition::Place {
+                obstacle,
+                x,
+                y,
+                yaw,
+            } => {
+                let target = self.targets(state, t).into_iter().next()?;
+                let goals = self.ik_goals(arm, &target, &start, &*validator, rng);
+                let path = self.free_motion(&start, goals, &*validator, motion, rng, deadline)?;
+                let q_end = path.last()?.clone();
+                segments.push(self.segment(
+                    arm,
+                    SegmentKind::Transfer {
+                        obstacle: *obstacle,
+                    },
+                    path,
+                ));
+                next.obstacles[*obstacle] = ObstacleState::Resting {
+                    pose: self.place_pose(*obstacle, *x, *y, *yaw),
+                };
+                next.arms[arm.index()] = q_end;
+            }
+            Transition::Wipe { strip, .. } => {
+                let targets = self.targets(state, t);
+                let (on_start, on_end) = (targets.first()?, targets.get(1)?);
+                let hover_start = self.hover(on_start);
+                let goals = self.ik_goals(arm, &hover_start, &start, &*validator, rng);
+                let path = self.free_motion(&start, goals, &*validator, motion, rng, deadline)?;
+                let q_hover = path.last()?.clone();
+                segments.push(self.segment(arm, SegmentKind::Transit, path));
+                // descend: IK seeded at the hover configuration, a straight joint segment
+                let q_contact = self.ik_near(arm, on_start, &q_hover, &*validator, rng)?;
+                if !validator.check_motion(&q_hover, &q_contact).is_valid() {
+                    return None;
+                }
+                segments.push(self.segment(
+                    arm,
+                    SegmentKind::Approach { strip: *strip },
+                    vec![q_hover, q_contact.clone()],
+                ));
+                let term = match deadline.checked_duration_since(Instant::now()) {
+                    Some(left) => Termination::timeout(self.config.strip_timeout.min(left)),
+                    None => return None,
+                };
+                let wipe = self
+                    .strip_planner
+                    .plan_strip(&q_contact, on_start, on_end, &*validator, &term, rng)
+                    .ok()?;
+                let q_end = wipe.last()?.clone();
+                segments.push(self.segment(arm, SegmentKind::Wipe { strip: *strip }, wipe));
+                let hover_end = self.hover(on_end);
+                let q_lift = self.ik_near(arm, &hover_end, &q_end, &*validator, rng)?;
+                if !validator.check_motion(&q_end, &q_lift).is_valid() {
+                    return None;
+                }
+                segments.push(self.segment(
+                    arm,
+                    SegmentKind::Retreat { strip: *strip },
+                    vec![q_end, q_lift.clone()],
+                ));
+                next.wiped[*strip] = true;
+                next.arms[arm.index()] = q_lift;
+            }
+        }
+        Some(PlanStep {
+            transition: t.clone(),
+            segments,
+            state: next,
+        })
+    }
+
+    /// An IK solution close to `seed` (a short straight move away), or `None`.
+    fn ik_near(
+        &self,
+        arm: ArmId,
+        target: &Pose,
+        seed: &[f64],
+        validator: &dyn MotionValidator,
+        rng: &mut dyn Rng,
+    ) -> Option<Vec<f64>> {
+        let m = &self.arms[arm.index()];
+        let local = self.spec.arms[arm.index()].base.inverse() * target;
+        let sol = m.ik.solve(&local, Some(seed), rng).ok()?;
+        // a continuation, not a jump to another IK branch
+        let jump = sol
+            .q
+            .iter()
+            .zip(seed)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        (jump < 0.5 && validator.is_valid(&sol.q)).then_some(sol.q)
+    }
+
+    /// Re-validates every segment of `plan` against the world as it is at that point of
+    /// the plan; returns the index (step, segment) of the first invalid one.
+    pub fn validate_plan(&self, plan: &TaskPlan) -> Result<(), (usize, usize)> {
+        let mut state = plan.initial.clone();
+        for (i, step) in plan.steps.iter().enumerate() {
+            for (j, seg) in step.segments.iter().enumerate() {
+                let v = self.geometry.motion_validator(&state, seg.arm);
+                let ok = seg
+                    .path
+                    .first()
+                    .is_some_and(|q| dist(q, state.arm(seg.arm)) < 1e-9 || j > 0)
+                    && seg
+                        .path
+                        .windows(2)
+                        .all(|w| v.check_motion(&w[0], &w[1]).is_valid());
+                if !ok {
+                    return Err((i, j));
+                }
+            }
+            state = step.state.clone();
+        }
+        Ok(())
+    }
+}
+
+fn record(r: &mut RuleStats, t0: Instant, ok: bool, ran: bool) {
+    if ran {
+        r.runs += 1;
+        r.time += t0.elapsed();
+        if !ok {
+            r.prunes += 1;
+        }
+    }
+}
+
+fn dist(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
+}
