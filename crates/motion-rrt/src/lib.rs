@@ -1,11 +1,17 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+pub mod constrained;
+pub mod constraint;
 mod error;
 pub mod rrt_connect;
 pub mod simplify;
 mod tree;
 
+pub use constrained::{
+    ProjectedRrtConfig, ProjectedRrtConnect, StripConfig, StripPlan, StripPlanner, StripStrategy,
+};
+pub use constraint::{ProjectScratch, ToolLineConstraint, project};
 pub use error::{Error, Result};
 pub use rrt_connect::{RrtConnect, RrtConnectConfig};
 pub use simplify::{SimplifyConfig, SimplifyStats, path_length, simplify, validate_path};

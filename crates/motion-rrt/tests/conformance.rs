@@ -39,3 +39,20 @@ fn rrt_connect_with_simplification_passes_the_conformance_suite() {
         .run(&mut p, &case)
         .unwrap_or_else(|e| panic!("{e}"));
 }
+
+#[test]
+fn projected_rrt_connect_passes_the_constrained_conformance_suite() {
+    use motion_rrt::{ProjectedRrtConfig, ProjectedRrtConnect};
+    let case = PlannerCase::disc_wall_on_plane();
+    let c = case.constraint.clone().expect("a constrained case");
+    let cfg = ProjectedRrtConfig {
+        range: 0.3,
+        delta: 0.03,
+        projection_iters: 10,
+    };
+    let mut p = ProjectedRrtConnect::new(c, limits(3), cfg).expect("valid config");
+    let r = PlannerSuite::default()
+        .run(&mut p, &case)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(r.first.path.len() > 3);
+}

@@ -9,7 +9,7 @@ mod model_checks;
 mod planner;
 
 pub use doubles::{DiscWorld, TwoLinkArm};
-pub use planner::{PlaneConstraint, PlannerCase, PlannerReport, PlannerSuite};
+pub use planner::{PlaneConstraint, PlannerCase, PlannerReport, PlannerSuite, SerialArm};
 pub use model_checks::{
     check_dynamics_identities, check_jacobian_fd, DynamicsReport, JacobianReport,
 };

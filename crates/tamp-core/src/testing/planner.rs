@@ -418,3 +418,174 @@ mod tests {
         assert!(PlannerSuite::check_solution(&case, &case.solvable, &sol).is_err());
     }
 }
+
+/// A serial arm of revolute joints, each given by the offset of its joint from the
+/// previous link frame and its axis (in that frame): a kinematic double with any number
+/// of joints for planners that need a [`Kinematics`](crate::Kinematics) (tool
+/// constraints, IK continuation). Links: `base`, `link1` .. `linkN`, `tool` (fixed at
+/// `tool_offset` in `linkN`).
+///
+/// ```
+/// use tamp_core::{Kinematics, testing::SerialArm};
+/// let arm = SerialArm::six_dof();
+/// assert_eq!(arm.dof(), 6);
+/// let tool = arm.link_pose(&[0.0; 6], arm.num_links() - 1).unwrap();
+/// assert!((tool.translation.z - 1.3).abs() < 1e-12);
+/// ```
+#[derive(Debug, Clone)]
+pub struct SerialArm {
+    joints: Vec<(
+        nalgebra::Vector3<f64>,
+        nalgebra::Unit<nalgebra::Vector3<f64>>,
+    )>,
+    tool_offset: nalgebra::Vector3<f64>,
+    names: Vec<String>,
+    links: Vec<String>,
+    limits: Vec<crate::JointLimits>,
+}
+
+impl SerialArm {
+    /// An arm from `(offset, axis)` per joint, the tool offset and the joint limits.
+    pub fn new(
+        joints: Vec<([f64; 3], [f64; 3])>,
+        tool_offset: [f64; 3],
+        limits: Vec<crate::JointLimits>,
+    ) -> Self {
+        let n = joints.len();
+        Self {
+            joints: joints
+                .into_iter()
+                .map(|(o, a)| {
+                    (
+                        nalgebra::Vector3::from(o),
+                        nalgebra::Unit::new_normalize(nalgebra::Vector3::from(a)),
+                    )
+                })
+                .collect(),
+            tool_offset: tool_offset.into(),
+            names: (1..=n).map(|i| format!("joint{i}")).collect(),
+            links: std::iter::once("base".to_string())
+                .chain((1..=n).map(|i| format!("link{i}")))
+                .chain(std::iter::once("tool".to_string()))
+                .collect(),
+            limits,
+        }
+    }
+
+    /// A 6-DoF anthropomorphic arm with a spherical wrist, about the size of an Indy7:
+    /// shoulder 0.3 m above the base, upper arm 0.45 m, forearm 0.35 m, wrist to tool
+    /// 0.2 m; limits +/-175 deg (joint 6 +/-215 deg), 2.6 rad/s, 10 rad/s^2.
+    pub fn six_dof() -> Self {
+        let d = std::f64::consts::PI / 180.0;
+        let lim = |deg: f64| crate::JointLimits {
+            velocity: 2.6,
+            acceleration: 10.0,
+            ..crate::JointLimits::new(-deg * d, deg * d)
+        };
+        let z = [0.0, 0.0, 1.0];
+        let y = [0.0, 1.0, 0.0];
+        Self::new(
+            vec![
+                ([0.0, 0.0, 0.3], z),
+                ([0.0, 0.0, 0.0], y),
+                ([0.0, 0.0, 0.45], y),
+                ([0.0, 0.0, 0.35], z),
+                ([0.0, 0.0, 0.0], y),
+                ([0.0, 0.0, 0.1], z),
+            ],
+            [0.0, 0.0, 0.1],
+            vec![
+                lim(175.0),
+                lim(175.0),
+                lim(175.0),
+                lim(175.0),
+                lim(175.0),
+                lim(215.0),
+            ],
+        )
+    }
+}
+
+impl crate::Kinematics for SerialArm {
+    fn dof(&self) -> usize {
+        self.joints.len()
+    }
+    fn joint_names(&self) -> &[String] {
+        &self.names
+    }
+    fn joint_limits(&self) -> &[crate::JointLimits] {
+        &self.limits
+    }
+    fn link_names(&self) -> &[String] {
+        &self.links
+    }
+    fn link_poses(&self, q: &[f64], poses: &mut [crate::Pose]) -> crate::Result<()> {
+        crate::error::check_vector("q", q, self.joints.len())?;
+        if poses.len() != self.links.len() {
+            return Err(crate::Error::DimensionMismatch {
+                what: "poses",
+                expected: self.links.len(),
+                got: poses.len(),
+            });
+        }
+        let mut t = crate::Pose::identity();
+        poses[0] = t;
+        for (i, ((o, a), qi)) in self.joints.iter().zip(q).enumerate() {
+            t = t * crate::Pose::from_parts(
+                nalgebra::Translation3::from(*o),
+                nalgebra::UnitQuaternion::from_axis_angle(a, *qi),
+            );
+            poses[i + 1] = t;
+        }
+        let last = self.links.len() - 1;
+        poses[last] = t * nalgebra::Translation3::from(self.tool_offset);
+        Ok(())
+    }
+    fn jacobian(
+        &self,
+        q: &[f64],
+        link: usize,
+        jac: &mut nalgebra::Matrix6xX<f64>,
+    ) -> crate::Result<()> {
+        let n = self.joints.len();
+        if link >= self.links.len() {
+            return Err(crate::Error::IndexOutOfRange {
+                what: "link",
+                index: link,
+                len: self.links.len(),
+            });
+        }
+        let mut poses = vec![crate::Pose::identity(); self.links.len()];
+        self.link_poses(q, &mut poses)?;
+        if jac.ncols() != n {
+            *jac = nalgebra::Matrix6xX::zeros(n);
+        }
+        jac.fill(0.0);
+        let p = poses[link].translation.vector;
+        // Joint j (0-based) sits at the origin of link j + 1 and moves links j + 1 ..
+        for j in 0..n.min(link) {
+            let f = &poses[j + 1];
+            let z = f.rotation * self.joints[j].1.into_inner();
+            let v = z.cross(&(p - f.translation.vector));
+            jac.fixed_view_mut::<3, 1>(0, j).copy_from(&v);
+            jac.fixed_view_mut::<3, 1>(3, j).copy_from(&z);
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod serial_arm_tests {
+    use super::*;
+    use crate::testing::check_jacobian_fd;
+
+    #[test]
+    fn serial_arm_jacobian_matches_finite_differences() {
+        let arm = SerialArm::six_dof();
+        let q = [0.3, -0.7, 1.1, 0.4, -0.9, 0.2];
+        for link in 0..8 {
+            let r = check_jacobian_fd(&arm, &q, link, 1e-6).expect("valid query");
+            assert!(r.max_error() < 1e-8, "link {link}: {r:?}");
+        }
+    }
+}
