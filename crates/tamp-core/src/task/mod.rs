@@ -7,12 +7,14 @@
 //! through [`crate::MotionPlanner`], IK and reachability through the arms'
 //! [`crate::InverseKinematics`] and [`crate::FeasibilityPredictor`].
 
+mod from_scene;
 pub mod grasp;
 mod interfaces;
 mod planner;
 mod spec;
 mod state;
 
+pub use from_scene::{SceneTaskError, random_obstacles};
 pub use interfaces::{PathTimer, StripPlanner, TaskGeometry, TrapezoidTimer, trapezoid_time};
 pub use planner::{
     ArmModels, FailureCause, PlanStep, RuleStats, RuleSwitches, Segment, SegmentKind, TaskError,
