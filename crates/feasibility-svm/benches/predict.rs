@@ -1,0 +1,46 @@
+//! Per-query prediction time of the fast f32 path and the f64 reference path, for
+//! models of 1,000 to 4,000 support vectors in the 7-column sin/cos encoding.
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use feasibility_svm::{FastRbf, RbfSvm, Scaler};
+use std::hint::black_box;
+
+fn lcg(state: &mut u64) -> f64 {
+    *state = state
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    ((*state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+}
+
+fn bench(c: &mut Criterion) {
+    let dim = 7;
+    let mut g = c.benchmark_group("rbf_decision");
+    for n_sv in [1000usize, 2000, 4000] {
+        let mut s = 7u64;
+        let sv: Vec<f64> = (0..n_sv * dim).map(|_| 2.0 * lcg(&mut s)).collect();
+        let coef: Vec<f64> = (0..n_sv).map(|_| 10.0 * lcg(&mut s)).collect();
+        let svm = RbfSvm::new(dim, 0.5, sv, coef, 0.1).expect("valid model");
+        let scaler = Scaler::new(vec![0.0; dim], vec![1.0; dim]).expect("valid scaler");
+        let fast = FastRbf::new(&svm, &scaler).expect("valid fast path");
+        let queries: Vec<Vec<f64>> = (0..256)
+            .map(|_| (0..dim).map(|_| 2.0 * lcg(&mut s)).collect())
+            .collect();
+        let mut i = 0;
+        g.bench_with_input(BenchmarkId::new("fast_f32", n_sv), &n_sv, |b, _| {
+            b.iter(|| {
+                i = (i + 1) % queries.len();
+                black_box(fast.decision(black_box(&queries[i])))
+            })
+        });
+        g.bench_with_input(BenchmarkId::new("reference_f64", n_sv), &n_sv, |b, _| {
+            b.iter(|| {
+                i = (i + 1) % queries.len();
+                black_box(svm.decision(black_box(&queries[i])))
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
