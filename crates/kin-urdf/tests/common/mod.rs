@@ -1,0 +1,63 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use kin_urdf::RobotModel;
+use rand::RngExt;
+use std::path::PathBuf;
+use tamp_core::Kinematics;
+
+/// The repository root.
+pub fn repo_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .expect("repo root")
+}
+
+/// The test fixtures folder of this crate.
+pub fn fixtures() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
+}
+
+/// The 6-dof reference arm (always present).
+pub fn wiper_arm() -> RobotModel {
+    RobotModel::from_urdf_file(fixtures().join("wiper_arm6.urdf")).expect("wiper_arm6 loads")
+}
+
+/// The project's URDF of `robot` ("panda" or "indy7"), if it exists yet.
+pub fn asset_urdf(robot: &str) -> Option<PathBuf> {
+    let p = repo_root().join(format!("assets/robots/{robot}/{robot}.urdf"));
+    p.is_file().then_some(p)
+}
+
+/// Loads an asset robot, or prints why the test is skipped.
+pub fn asset_model(robot: &str) -> Option<RobotModel> {
+    match asset_urdf(robot) {
+        Some(p) => Some(RobotModel::from_urdf_file(&p).expect("asset URDF loads")),
+        None => {
+            eprintln!("SKIPPED: assets/robots/{robot}/{robot}.urdf does not exist yet");
+            None
+        }
+    }
+}
+
+/// A uniformly random configuration within the limits.
+pub fn random_q<K: Kinematics + ?Sized>(model: &K, rng: &mut impl rand::Rng) -> Vec<f64> {
+    model
+        .joint_limits()
+        .iter()
+        .map(|l| {
+            let (lo, hi) = (l.lower.max(-3.2), l.upper.min(3.2));
+            if hi > lo {
+                rng.random_range(lo..hi)
+            } else {
+                lo
+            }
+        })
+        .collect()
+}
+
+/// A random vector with entries in [-1, 1].
+pub fn random_vec(n: usize, rng: &mut impl rand::Rng) -> Vec<f64> {
+    (0..n).map(|_| rng.random_range(-1.0..1.0)).collect()
+}
