@@ -1,2 +1,21 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
+
+pub mod checker;
+pub mod collider;
+pub mod error;
+pub mod robot;
+pub mod rules;
+pub mod testbed;
+pub mod world;
+
+pub use checker::{
+    ArmChecker, CheckerOptions, CollisionPair, DEFAULT_RESOLUTION, EnvSource, PartSource,
+};
+pub use collider::{Collider, FAST_PATH_EPSILON};
+pub use error::{Error, Result};
+pub use robot::{RobotCollider, RobotPart};
+pub use rules::{SWEPT_HEIGHT, SweptBox, TaskRules, ToolModel};
+pub use world::{
+    Attachment, ClosestPoints, CollisionWorld, Contact, ObjectFilter, ObjectId, ObjectKind, RobotId,
+};

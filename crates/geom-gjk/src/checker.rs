@@ -1,0 +1,603 @@
+//! The fast configuration check of one arm in a frozen world, and the state and
+//! motion validators built on it.
+//!
+//! An [`ArmChecker`] is a snapshot: the arm's primitives (plus the objects it carries)
+//! and everything else (static and movable objects, the other robots at their current
+//! configurations with their carried objects) expressed in the arm's base frame, so a
+//! query is forward kinematics plus geometry, with no world transform per link.
+//!
+//! **The check, in three stages.**
+//! 1. Broad phase: a bounding sphere per primitive, tested against every environment
+//!    item's bounding sphere in a struct-of-arrays loop the compiler vectorises, and per
+//!    self-collision pair.
+//! 2. Conservative fast path: for the pairs the broad phase keeps, outer approximations
+//!    prove separation where they can: segment-segment distance for capsules, spheres
+//!    and cylinders (a cylinder inside its capsule), covering spheres against exact
+//!    oriented-box distance for boxes, bounding spheres for hulls. Each is a lower
+//!    bound of the true distance.
+//! 3. Exact: whatever stage 2 cannot prove goes to parry3d-f64's GJK (an
+//!    intersection test, or a distance when a padding is set).
+//!
+//! **Margin.** A configuration is reported free only when every checked pair is proven
+//! more than `padding` apart (default 0) by stage 2 with `padding + 1e-9 m`
+//! ([`crate::FAST_PATH_EPSILON`]) to spare, or found so by parry. Stage 2 only proves
+//! separation, never collision, so "free" implies free in the exact (parry) model, and
+//! every reported collision is parry's.
+//!
+//! **Pairs not checked per query**: primitives that move with no joint against the
+//! environment (their status is constant: computed once at construction, a fixed
+//! primitive overlapping a static object is a mounting contact and ignored, overlapping
+//! anything else makes every configuration invalid, see [`ArmChecker::is_blocked`]);
+//! self pairs excluded by [`crate::RobotCollider`] (same body, allowed list).
+//!
+//! **Segments.** [`MotionValidator::check_motion`] samples the straight segment with
+//! `n = ceil(sum_j |b_j - a_j| * reach_j / resolution)` equal steps, where `reach_j`
+//! bounds the distance of any point the joint moves from its axis (1 for prismatic
+//! joints): between two consecutive checked states no point of the robot or of a
+//! carried object moves more than `resolution` (default 5 mm) in the base frame.
+
+use crate::collider::{Collider, FAST_PATH_EPSILON, exact_within, proven_separated};
+use crate::robot::RobotCollider;
+use crate::world::{CollisionWorld, ObjectId, ObjectKind, RobotId};
+use crate::{Error, Result};
+use std::cell::RefCell;
+use std::sync::Arc;
+use tamp_core::{Kinematics, MotionCheck, MotionValidator, Pose, StateValidator};
+
+/// Default motion resolution: the largest displacement of any robot point between two
+/// checked states of a segment (m).
+pub const DEFAULT_RESOLUTION: f64 = 0.005;
+
+/// Settings of an [`ArmChecker`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct CheckerOptions {
+    /// Least distance the arm must keep from everything, itself included (m, >= 0).
+    pub padding: f64,
+    /// Segment resolution (m, > 0): see the module docs.
+    pub resolution: f64,
+}
+
+impl Default for CheckerOptions {
+    fn default() -> Self {
+        Self {
+            padding: 0.0,
+            resolution: DEFAULT_RESOLUTION,
+        }
+    }
+}
+
+impl CheckerOptions {
+    /// With a padding.
+    #[must_use]
+    pub fn with_padding(mut self, padding: f64) -> Self {
+        self.padding = padding;
+        self
+    }
+    /// With a segment resolution.
+    #[must_use]
+    pub fn with_resolution(mut self, resolution: f64) -> Self {
+        self.resolution = resolution;
+        self
+    }
+}
+
+/// What an environment item is, for diagnostics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EnvSource {
+    /// A world object.
+    Object(ObjectId),
+    /// A primitive (index into its parts) of another robot.
+    Robot(RobotId, usize),
+}
+
+/// What a checker's primitive is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PartSource {
+    /// A primitive (index into [`RobotCollider::parts`]) of the arm.
+    Link(usize),
+    /// A carried object.
+    Object(ObjectId),
+}
+
+/// A colliding pair found by [`ArmChecker::first_collision`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CollisionPair {
+    /// Two primitives of the arm (or its carried objects).
+    SelfCollision(PartSource, PartSource),
+    /// A primitive of the arm and an environment item.
+    Environment(PartSource, EnvSource),
+    /// A fixed primitive overlaps a non-static item: every configuration collides.
+    Blocked(PartSource, EnvSource),
+}
+
+#[derive(Debug, Clone)]
+struct Part {
+    link: usize,
+    origin: Pose,
+    collider: Arc<Collider>,
+    source: PartSource,
+}
+
+#[derive(Debug, Clone)]
+struct EnvItem {
+    collider: Arc<Collider>,
+    pose: Pose,
+    source: EnvSource,
+}
+
+#[derive(Default)]
+struct Scratch {
+    poses: Vec<Pose>,
+    world: Vec<Pose>,
+    flags: Vec<u8>,
+    q: Vec<f64>,
+}
+
+thread_local! {
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
+}
+
+fn with_scratch<R>(f: impl FnOnce(&mut Scratch) -> R) -> R {
+    SCRATCH.with(|s| match s.try_borrow_mut() {
+        Ok(mut g) => f(&mut g),
+        Err(_) => f(&mut Scratch::default()),
+    })
+}
+
+/// The collision check of one arm in a frozen world; a [`StateValidator`] and a
+/// [`MotionValidator`], `Send + Sync`, usable from several threads at once.
+#[derive(Clone)]
+pub struct ArmChecker {
+    kin: Arc<dyn Kinematics>,
+    robot: Arc<RobotCollider>,
+    parts: Vec<Part>,
+    /// Parts that move with some joint: checked against the environment.
+    moving: Vec<u32>,
+    self_pairs: Vec<(u32, u32)>,
+    env: Vec<EnvItem>,
+    // struct-of-arrays bounding spheres of the environment (radius includes padding)
+    ex: Vec<f64>,
+    ey: Vec<f64>,
+    ez: Vec<f64>,
+    er: Vec<f64>,
+    blocked: Option<CollisionPair>,
+    reach: Vec<f64>,
+    options: CheckerOptions,
+}
+
+impl std::fmt::Debug for ArmChecker {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ArmChecker")
+            .field("parts", &self.parts.len())
+            .field("moving", &self.moving.len())
+            .field("self_pairs", &self.self_pairs.len())
+            .field("env", &self.env.len())
+            .field("blocked", &self.blocked)
+            .finish()
+    }
+}
+
+impl ArmChecker {
+    /// A snapshot of `world` around `robot`, with `options`.
+    pub fn new(world: &CollisionWorld, robot: RobotId, options: CheckerOptions) -> Result<Self> {
+        if !(options.padding >= 0.0 && options.padding.is_finite()) {
+            return Err(Error::BadParameter {
+                what: "padding",
+                value: options.padding,
+                expected: "finite and >= 0",
+            });
+        }
+        if !(options.resolution > 0.0 && options.resolution.is_finite()) {
+            return Err(Error::BadParameter {
+                what: "resolution",
+                value: options.resolution,
+                expected: "finite and > 0",
+            });
+        }
+        let me = world
+            .robots
+            .get(robot.index())
+            .ok_or_else(|| Error::UnknownRobot {
+                what: format!("#{}", robot.0),
+            })?;
+        let model = Arc::clone(&me.model);
+        let to_base = me.base.inverse();
+        let mut parts: Vec<Part> = model
+            .parts()
+            .iter()
+            .enumerate()
+            .map(|(i, p)| Part {
+                link: p.link,
+                origin: p.origin,
+                collider: Arc::clone(&p.collider),
+                source: PartSource::Link(i),
+            })
+            .collect();
+        let mut self_pairs = model.self_pairs().to_vec();
+        let n_robot = parts.len();
+        let mut env = Vec::new();
+        for (i, o) in world.objects.iter().enumerate() {
+            let id = ObjectId(i as u32);
+            match &o.attached {
+                Some(a) if a.robot == robot => {
+                    let k = parts.len();
+                    parts.push(Part {
+                        link: a.link,
+                        origin: a.grasp,
+                        collider: Arc::clone(&o.collider),
+                        source: PartSource::Object(id),
+                    });
+                    // against the arm's links: not its own body, not its touch links
+                    for (j, p) in parts.iter().enumerate().take(n_robot) {
+                        if !model.rigidly_attached(p.link, a.link)
+                            && !a.touch_links.contains(&p.link)
+                        {
+                            self_pairs.push((j as u32, k as u32));
+                        }
+                    }
+                    // against the other carried objects not on the same body
+                    for (j, p) in parts.iter().enumerate().take(k).skip(n_robot) {
+                        if !model.rigidly_attached(p.link, a.link) {
+                            self_pairs.push((j as u32, k as u32));
+                        }
+                    }
+                }
+                _ => env.push(EnvItem {
+                    collider: Arc::clone(&o.collider),
+                    pose: to_base * world.pose_of(o),
+                    source: EnvSource::Object(id),
+                }),
+            }
+        }
+        for (ri, r) in world.robots.iter().enumerate() {
+            if ri == robot.index() {
+                continue;
+            }
+            for (pi, p) in r.model.parts().iter().enumerate() {
+                env.push(EnvItem {
+                    collider: Arc::clone(&p.collider),
+                    pose: to_base * r.link_world[p.link] * p.origin,
+                    source: EnvSource::Robot(RobotId(ri as u32), pi),
+                });
+            }
+        }
+        let pad = options.padding;
+        // fixed primitives: constant status, decided once
+        let kin = Arc::clone(model.kinematics());
+        let mut poses = vec![Pose::identity(); kin.num_links()];
+        kin.link_poses(
+            &crate::robot::reference_configuration(kin.as_ref()),
+            &mut poses,
+        )?;
+        let mut moving = Vec::new();
+        let mut blocked = None;
+        for (i, p) in parts.iter().enumerate() {
+            if model.link_moves(p.link) {
+                moving.push(i as u32);
+                continue;
+            }
+            let wp = poses[p.link] * p.origin;
+            for e in &env {
+                if blocked.is_none()
+                    && crate::collider::within(&p.collider, &wp, &e.collider, &e.pose, pad)?
+                {
+                    let static_obj = matches!(e.source, EnvSource::Object(id)
+                        if world.objects[id.index()].kind == ObjectKind::Static);
+                    if !static_obj {
+                        blocked = Some(CollisionPair::Blocked(p.source, e.source));
+                    }
+                }
+            }
+        }
+        let reach = (0..kin.dof())
+            .map(|j| {
+                if model.is_prismatic(j) {
+                    return 1.0;
+                }
+                parts
+                    .iter()
+                    .filter_map(|p| {
+                        model.chain_distance(j, p.link).map(|d| {
+                            d + p.origin.translation.vector.norm() + p.collider.bounding_radius()
+                        })
+                    })
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        let ex = env.iter().map(|e| e.pose.translation.x).collect();
+        let ey = env.iter().map(|e| e.pose.translation.y).collect();
+        let ez = env.iter().map(|e| e.pose.translation.z).collect();
+        let er = env
+            .iter()
+            .map(|e| e.collider.bounding_radius() + pad + FAST_PATH_EPSILON)
+            .collect();
+        Ok(Self {
+            kin,
+            robot: model,
+            parts,
+            moving,
+            self_pairs,
+            env,
+            ex,
+            ey,
+            ez,
+            er,
+            blocked,
+            reach,
+            options,
+        })
+    }
+
+    /// The arm's collision model.
+    pub fn robot(&self) -> &Arc<RobotCollider> {
+        &self.robot
+    }
+    /// The options it was built with.
+    pub fn options(&self) -> CheckerOptions {
+        self.options
+    }
+    /// Number of environment items (objects and other robots' primitives).
+    pub fn num_env_items(&self) -> usize {
+        self.env.len()
+    }
+    /// Number of primitives of the arm, carried objects included.
+    pub fn num_parts(&self) -> usize {
+        self.parts.len()
+    }
+    /// Number of self-collision pairs checked.
+    pub fn num_self_pairs(&self) -> usize {
+        self.self_pairs.len()
+    }
+    /// `Some` when a fixed primitive overlaps a non-static item, so that every
+    /// configuration is in collision.
+    pub fn is_blocked(&self) -> Option<CollisionPair> {
+        self.blocked
+    }
+    /// The per-joint reach used by the segment check (m; 1 for prismatic joints).
+    pub fn joint_reach(&self) -> &[f64] {
+        &self.reach
+    }
+
+    fn in_limits(&self, q: &[f64]) -> bool {
+        q.len() == self.kin.dof()
+            && q.iter()
+                .zip(self.kin.joint_limits())
+                .all(|(x, l)| x.is_finite() && l.contains(*x))
+    }
+
+    fn fk(&self, q: &[f64], s: &mut Scratch) -> Result<()> {
+        let nl = self.kin.num_links();
+        if s.poses.len() != nl {
+            s.poses.resize(nl, Pose::identity());
+        }
+        self.kin.link_poses(q, &mut s.poses)?;
+        s.world.clear();
+        for p in &self.parts {
+            s.world.push(s.poses[p.link] * p.origin);
+        }
+        Ok(())
+    }
+
+    /// The fast check: the first colliding pair at `q`, or `None` when free. Joint
+    /// limits are not looked at here (see [`StateValidator::is_valid`]).
+    pub fn first_collision(&self, q: &[f64]) -> Result<Option<CollisionPair>> {
+        with_scratch(|s| self.first_collision_in(q, s))
+    }
+
+    fn first_collision_in(&self, q: &[f64], s: &mut Scratch) -> Result<Option<CollisionPair>> {
+        if let Some(b) = self.blocked {
+            return Ok(Some(b));
+        }
+        self.fk(q, s)?;
+        let pad = self.options.padding;
+        let ne = self.env.len();
+        s.flags.resize(ne, 0);
+        for &pi in &self.moving {
+            let pi = pi as usize;
+            let part = &self.parts[pi];
+            let c = s.world[pi].translation.vector;
+            let r = part.collider.bounding_radius();
+            // broad phase, struct of arrays: vectorises
+            for ((((f, x), y), z), er) in s
+                .flags
+                .iter_mut()
+                .zip(&self.ex)
+                .zip(&self.ey)
+                .zip(&self.ez)
+                .zip(&self.er)
+            {
+                let dx = x - c.x;
+                let dy = y - c.y;
+                let dz = z - c.z;
+                let rr = r + er;
+                *f = u8::from(dx * dx + dy * dy + dz * dz <= rr * rr);
+            }
+            for (ei, f) in s.flags.iter().enumerate() {
+                if *f == 0 {
+                    continue;
+                }
+                let e = &self.env[ei];
+                if proven_separated(&part.collider, &s.world[pi], &e.collider, &e.pose, pad) {
+                    continue;
+                }
+                if exact_within(&part.collider, &s.world[pi], &e.collider, &e.pose, pad)? {
+                    return Ok(Some(CollisionPair::Environment(part.source, e.source)));
+                }
+            }
+        }
+        for &(i, k) in &self.self_pairs {
+            let (i, k) = (i as usize, k as usize);
+            let (a, b) = (&self.parts[i], &self.parts[k]);
+            let (pa, pb) = (&s.world[i], &s.world[k]);
+            let d2 = (pa.translation.vector - pb.translation.vector).norm_squared();
+            let rr = a.collider.bounding_radius()
+                + b.collider.bounding_radius()
+                + pad
+                + FAST_PATH_EPSILON;
+            if d2 > rr * rr || proven_separated(&a.collider, pa, &b.collider, pb, pad) {
+                continue;
+            }
+            if exact_within(&a.collider, pa, &b.collider, pb, pad)? {
+                return Ok(Some(CollisionPair::SelfCollision(a.source, b.source)));
+            }
+        }
+        Ok(None)
+    }
+
+    /// Whether `q` collides (fast check; limits not looked at).
+    pub fn collides(&self, q: &[f64]) -> Result<bool> {
+        Ok(self.first_collision(q)?.is_some())
+    }
+
+    /// The naive reference check: every checked pair through parry, no broad phase, no
+    /// fast path. Same pairs and padding as [`ArmChecker::collides`], so it defines the
+    /// exact model the fast check must agree with.
+    pub fn collides_exact(&self, q: &[f64]) -> Result<bool> {
+        with_scratch(|s| {
+            if self.blocked.is_some() {
+                return Ok(true);
+            }
+            self.fk(q, s)?;
+            let pad = self.options.padding;
+            for &pi in &self.moving {
+                let pi = pi as usize;
+                for e in &self.env {
+                    if exact_within(
+                        &self.parts[pi].collider,
+                        &s.world[pi],
+                        &e.collider,
+                        &e.pose,
+                        pad,
+                    )? {
+                        return Ok(true);
+                    }
+                }
+            }
+            for &(i, k) in &self.self_pairs {
+                let (i, k) = (i as usize, k as usize);
+                if exact_within(
+                    &self.parts[i].collider,
+                    &s.world[i],
+                    &self.parts[k].collider,
+                    &s.world[k],
+                    pad,
+                )? {
+                    return Ok(true);
+                }
+            }
+            Ok(false)
+        })
+    }
+
+    /// The smallest exact distance over every checked pair at `q` (0 when colliding).
+    pub fn min_distance(&self, q: &[f64]) -> Result<f64> {
+        with_scratch(|s| {
+            if self.blocked.is_some() {
+                return Ok(0.0);
+            }
+            self.fk(q, s)?;
+            let dist = |a: &Part, pa: &Pose, c: &Collider, pc: &Pose| -> Result<f64> {
+                parry3d_f64::query::distance(
+                    &a.collider.parry_pose(pa),
+                    a.collider.parry_shape().as_ref(),
+                    &c.parry_pose(pc),
+                    c.parry_shape().as_ref(),
+                )
+                .map(|d| d.distance)
+                .map_err(|e| Error::Unsupported(format!("{e:?}")))
+            };
+            let mut best = f64::INFINITY;
+            for &pi in &self.moving {
+                let pi = pi as usize;
+                for e in &self.env {
+                    best = best.min(dist(&self.parts[pi], &s.world[pi], &e.collider, &e.pose)?);
+                }
+            }
+            for &(i, k) in &self.self_pairs {
+                let (i, k) = (i as usize, k as usize);
+                best = best.min(dist(
+                    &self.parts[i],
+                    &s.world[i],
+                    &self.parts[k].collider,
+                    &s.world[k],
+                )?);
+            }
+            Ok(best)
+        })
+    }
+
+    /// Number of states a segment from `a` to `b` is checked at (end points included:
+    /// the steps plus one).
+    pub fn motion_steps(&self, a: &[f64], b: &[f64]) -> usize {
+        let travel: f64 = a
+            .iter()
+            .zip(b)
+            .zip(&self.reach)
+            .map(|((x, y), r)| (y - x).abs() * r)
+            .sum();
+        let n = (travel / self.options.resolution).ceil();
+        if n.is_finite() {
+            (n as usize).max(1)
+        } else {
+            1
+        }
+    }
+
+    fn valid_in(&self, q: &[f64], s: &mut Scratch) -> bool {
+        self.in_limits(q) && matches!(self.first_collision_in(q, s), Ok(None))
+    }
+}
+
+impl StateValidator for ArmChecker {
+    fn dof(&self) -> usize {
+        self.kin.dof()
+    }
+    fn is_valid(&self, q: &[f64]) -> bool {
+        with_scratch(|s| self.valid_in(q, s))
+    }
+    fn clearance(&self, q: &[f64]) -> Option<f64> {
+        self.min_distance(q).ok()
+    }
+}
+
+impl MotionValidator for ArmChecker {
+    fn check_motion(&self, a: &[f64], b: &[f64]) -> MotionCheck {
+        let invalid0 = MotionCheck::Invalid { last_valid: 0.0 };
+        let n = self.kin.dof();
+        if a.len() != n || b.len() != n {
+            return invalid0;
+        }
+        let steps = self.motion_steps(a, b);
+        with_scratch(|s| {
+            let mut q = std::mem::take(&mut s.q);
+            q.clear();
+            q.extend_from_slice(a);
+            let mut out = MotionCheck::Valid;
+            let mut last = 0.0;
+            for i in 0..=steps {
+                let t = i as f64 / steps as f64;
+                for k in 0..n {
+                    q[k] = a[k] + t * (b[k] - a[k]);
+                }
+                if i == steps {
+                    q.copy_from_slice(b);
+                }
+                if !self.valid_in(&q, s) {
+                    out = MotionCheck::Invalid { last_valid: last };
+                    break;
+                }
+                last = t;
+            }
+            s.q = q;
+            out
+        })
+    }
+}
+
+impl CollisionWorld {
+    /// A checker for `robot` in the current world, with default options.
+    pub fn checker(&self, robot: RobotId) -> Result<ArmChecker> {
+        ArmChecker::new(self, robot, CheckerOptions::default())
+    }
+}
