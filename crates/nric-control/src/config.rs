@@ -114,6 +114,21 @@ impl IccGains {
         }
     }
 
+    /// Compensator gains from the inertia rule `(K_i + gamma^-2) T / M_ii = margin`
+    /// (documented bound: margin < 0.5), with the documented `gamma^-2 = 4`, `K_P = 20`,
+    /// `K_I = 100`; `K_i` is at least 0. A margin of 0.1-0.2 is a stiff but safe choice
+    /// where the documented 6-DoF values are too soft (light axes, no armature).
+    pub fn from_inertia(m_diag: &[f64], dt: f64, margin: f64) -> Self {
+        let inv_gamma2 = 4.0;
+        Self {
+            k: m_diag
+                .iter()
+                .map(|m| (margin * m / dt - inv_gamma2).max(0.0))
+                .collect(),
+            ..Self::documented(m_diag.len())
+        }
+    }
+
     /// The discrete-time margin `max_i (K_i + gamma^-2) T / M_ii` (documented bound 0.5).
     pub fn step_margin(&self, m_diag: &[f64], dt: f64) -> f64 {
         self.k
@@ -260,5 +275,14 @@ mod tests {
         c.icc.ki = 300.0;
         assert!(c.validate(2).is_err());
         assert!(NricConfig::for_model(&arm, &[0.0, 0.0], 9).is_err());
+    }
+
+    #[test]
+    fn icc_gains_from_inertia_meet_their_margin() {
+        let m = [5.0, 1.0];
+        let g = IccGains::from_inertia(&m, 1e-3, 0.2);
+        assert!((g.step_margin(&m, 1e-3) - 0.2).abs() < 1e-12);
+        assert!((g.k[1] - 196.0).abs() < 1e-9);
+        assert!(IccGains::documented(6).step_margin(&[1.0; 6], 1e-3) < 0.5);
     }
 }

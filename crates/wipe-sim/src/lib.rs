@@ -1,2 +1,21 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
+#![cfg_attr(test, allow(clippy::unwrap_used))]
+
+mod error;
+mod linalg;
+mod mismatch;
+pub mod obstacles;
+pub mod plant;
+pub mod powder;
+pub mod sensor;
+pub mod testbed;
+pub mod testing;
+
+pub use error::{Error, Result};
+pub use mismatch::MassScaled;
+pub use obstacles::{Obstacle, ObstacleState, Obstacles};
+pub use plant::{ArmPlant, ContactState, JointFriction, PadContact, PlantConfig, Surface};
+pub use powder::{Footprint, PowderMap, Preston};
+pub use sensor::FtSensor;
+pub use testbed::{Testbed, TickRecord};
