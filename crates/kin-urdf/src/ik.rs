@@ -272,26 +272,29 @@ impl<K: Kinematics + Clone + 'static> InverseKinematics for IkSolver<K> {
                     });
                 }
                 iterations += 1;
-                // A = J W J^T + lambda I (6 x 6), W = diag(1, 1, 1, wr2, wr2, wr2).
+                // With S = diag(1, 1, 1, wr, wr, wr): A = (S J)(S J)^T + lambda I (6 x 6),
+                // dq = (S J)^T A^-1 S e.
                 let mut a = Matrix6::zeros();
                 for c in 0..n {
-                    let col = jac.fixed_view::<6, 1>(0, c);
-                    let mut wc = col.into_owned();
+                    let mut sc: Vector6<f64> = jac.fixed_view::<6, 1>(0, c).into_owned();
                     for r in 3..6 {
-                        wc[r] *= wr2;
+                        sc[r] *= wr;
                     }
-                    a.ger(1.0, &wc, &col, 1.0);
+                    a.syger(1.0, &sc, &sc, 1.0);
                 }
                 let lambda = mu * cost + cfg.min_damping;
                 for d in 0..6 {
                     a[(d, d)] += lambda;
                 }
-                let mut we = e;
+                let mut se = e;
                 for r in 3..6 {
-                    we[r] *= wr2;
+                    se[r] *= wr;
                 }
                 let Some(chol) = a.cholesky() else { break };
-                let y = chol.solve(&we);
+                let mut y = chol.solve(&se);
+                for r in 3..6 {
+                    y[r] *= wr;
+                }
                 let mut step2 = 0.0;
                 for i in 0..n {
                     let dq = jac.column(i).dot(&y);
