@@ -358,7 +358,8 @@ impl StripConfig {
             || !pos(self.max_joint_step)
             || !pos(self.ik_tolerance.0)
             || !pos(self.ik_tolerance.1)
-            || !(self.end_margin >= 0.0)
+            || self.end_margin.is_nan()
+            || self.end_margin < 0.0
         {
             return Err(Error::BadConfig(
                 "step, max_joint_step and ik_tolerance must be positive, end_margin >= 0".into(),
@@ -468,6 +469,36 @@ impl<K: ?Sized + Kinematics> StripPlanner<K> {
     /// The parameters.
     pub fn config(&self) -> &StripConfig {
         &self.config
+    }
+
+    /// A configuration placing the tool frame at `target` (position and orientation),
+    /// by damped least squares from `seed` within the joint limits; an error when it
+    /// does not converge within the strategy's IK tolerance (times ten).
+    pub fn reach(&mut self, seed: &[f64], target: &Pose) -> Result<Vec<f64>> {
+        let n = self.constraint.ambient_dim();
+        if seed.len() != n || seed.iter().any(|x| !x.is_finite()) {
+            return Err(Error::BadInput(format!(
+                "seed must have {n} finite entries"
+            )));
+        }
+        let mut q = seed.to_vec();
+        let tol = self.config.ik_tolerance;
+        let err = track_pose(
+            &self.constraint,
+            &mut self.scratch,
+            &mut q,
+            target,
+            &self.bounds,
+            500,
+            tol,
+        )?;
+        if err.0 > 10.0 * tol.0 || err.1 > 10.0 * tol.1 {
+            return Err(Error::StripFailed(format!(
+                "pose not reached ({:.1e} m, {:.1e} rad)",
+                err.0, err.1
+            )));
+        }
+        Ok(q)
     }
 
     fn within_limits(&self, q: &[f64]) -> bool {

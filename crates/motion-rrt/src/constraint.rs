@@ -77,6 +77,7 @@ fn complete_basis(d: &Vector3<f64>) -> [Vector3<f64>; 2] {
 impl<K: ?Sized + Kinematics> ToolLineConstraint<K> {
     /// The constraint for tool frame `tool` on link `link`, line through `line_point`
     /// along `line_direction`, tool axis along `axis` (all in the model's root frame).
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         model: Arc<K>,
         link: usize,

@@ -6,6 +6,7 @@ pub mod constraint;
 mod error;
 pub mod rrt_connect;
 pub mod simplify;
+pub mod timing;
 mod tree;
 
 pub use constrained::{
@@ -15,3 +16,7 @@ pub use constraint::{ProjectScratch, ToolLineConstraint, project};
 pub use error::{Error, Result};
 pub use rrt_connect::{RrtConnect, RrtConnectConfig};
 pub use simplify::{SimplifyConfig, SimplifyStats, path_length, simplify, validate_path};
+pub use timing::{
+    Curve, TimingConfig, Trajectory, TrajectoryPoint, free_trajectory, parameterize,
+    wipe_trajectory,
+};

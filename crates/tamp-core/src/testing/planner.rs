@@ -531,7 +531,7 @@ impl crate::Kinematics for SerialArm {
         let mut t = crate::Pose::identity();
         poses[0] = t;
         for (i, ((o, a), qi)) in self.joints.iter().zip(q).enumerate() {
-            t = t * crate::Pose::from_parts(
+            t *= crate::Pose::from_parts(
                 nalgebra::Translation3::from(*o),
                 nalgebra::UnitQuaternion::from_axis_angle(a, *qi),
             );
