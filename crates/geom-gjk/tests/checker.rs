@@ -1,0 +1,344 @@
+//! The fast configuration check against the exact (naive, every pair through parry)
+//! model on seeded random configurations, the motion validator's resolution bound and
+//! last valid point, padding, thread safety.
+
+mod common;
+
+use common::{Chain6, chain6_robot, random_q};
+use geom_gjk::{ArmChecker, CheckerOptions, CollisionWorld, RobotId};
+use nalgebra::Vector3;
+use rand_pcg::Pcg64;
+use tamp_core::rand::SeedableRng;
+use tamp_core::{Kinematics, MotionCheck, MotionValidator, Pose, Shape, StateValidator};
+
+/// Two chains facing each other over a table, boxes and a ball around.
+fn cluttered_world() -> (CollisionWorld, RobotId, RobotId) {
+    let mut w = CollisionWorld::new();
+    w.add_static(
+        "table",
+        &Shape::Box {
+            half_extents: Vector3::new(1.0, 0.6, 0.025),
+        },
+        Pose::translation(0.0, 0.0, -0.025),
+    )
+    .expect("table");
+    w.add_static(
+        "board",
+        &Shape::Box {
+            half_extents: Vector3::new(0.3, 0.45, 0.005),
+        },
+        Pose::translation(0.0, 0.0, 0.005),
+    )
+    .expect("board");
+    for (i, (x, y)) in [(0.05, 0.1), (-0.1, -0.15), (0.12, -0.05)]
+        .iter()
+        .enumerate()
+    {
+        w.add_movable(
+            &format!("box{i}"),
+            &Shape::Box {
+                half_extents: Vector3::new(0.025, 0.05, 0.025),
+            },
+            Pose::translation(*x, *y, 0.035),
+        )
+        .expect("box");
+    }
+    w.add_movable(
+        "ball",
+        &Shape::Sphere { radius: 0.05 },
+        Pose::translation(0.0, 0.3, 0.4),
+    )
+    .expect("ball");
+    w.add_static(
+        "hull",
+        &Shape::Convex {
+            points: [
+                (0.0, 0.0, 0.0),
+                (0.1, 0.0, 0.0),
+                (0.0, 0.1, 0.0),
+                (0.0, 0.0, 0.1),
+                (0.1, 0.1, 0.1),
+            ]
+            .map(|(x, y, z)| nalgebra::Point3::new(x, y, z))
+            .to_vec(),
+        },
+        Pose::translation(-0.2, 0.35, 0.3),
+    )
+    .expect("hull");
+    let a = w
+        .add_robot(
+            "a",
+            chain6_robot(),
+            Pose::translation(-0.45, 0.0, 0.0),
+            &[0.0; 6],
+        )
+        .expect("a");
+    let b = w
+        .add_robot(
+            "b",
+            chain6_robot(),
+            Pose::translation(0.45, 0.0, 0.0) * Pose::rotation(Vector3::z() * 3.0),
+            &[0.0, 0.5, 0.5, 0.0, 0.3, 0.0],
+        )
+        .expect("b");
+    (w, a, b)
+}
+
+#[test]
+fn fast_check_never_reports_free_where_the_exact_model_collides() {
+    let (w, a, b) = cluttered_world();
+    for (robot, seed) in [(a, 1u64), (b, 2)] {
+        for padding in [0.0, 0.02] {
+            let c = ArmChecker::new(&w, robot, CheckerOptions::default().with_padding(padding))
+                .expect("checker");
+            assert!(c.is_blocked().is_none());
+            let mut rng = Pcg64::seed_from_u64(seed);
+            let (mut free, mut hit) = (0, 0);
+            for _ in 0..10_000 {
+                let q = random_q(&mut rng, 6);
+                let fast = c.collides(&q).expect("fast");
+                let exact = c.collides_exact(&q).expect("exact");
+                assert!(
+                    fast || !exact,
+                    "fast path reported free at {q:?} where parry collides"
+                );
+                assert_eq!(fast, exact, "a reported collision is parry's: {q:?}");
+                if fast { hit += 1 } else { free += 1 }
+            }
+            // both outcomes are well represented
+            assert!(free > 1000 && hit > 1000, "free {free}, colliding {hit}");
+        }
+    }
+}
+
+#[test]
+fn padding_demands_clearance() {
+    let mut w = CollisionWorld::new();
+    let id = w
+        .add_robot("a", chain6_robot(), Pose::identity(), &[0.0; 6])
+        .expect("a");
+    // the upright arm's capsules have radius 0.04 around the z axis; a ball 0.015 away
+    // (nearer than any self pair: l4 and l6 are 0.02 apart)
+    w.add_static(
+        "ball",
+        &Shape::Sphere { radius: 0.05 },
+        Pose::translation(0.105, 0.0, 0.5),
+    )
+    .expect("ball");
+    let q = [0.0; 6];
+    let c0 = w.checker(id).expect("checker");
+    assert!(c0.is_valid(&q));
+    let d = c0.min_distance(&q).expect("distance");
+    assert!((d - 0.015).abs() < 1e-6, "distance {d}");
+    assert!((c0.clearance(&q).expect("clearance") - d).abs() < 1e-12);
+    let c1 =
+        ArmChecker::new(&w, id, CheckerOptions::default().with_padding(0.018)).expect("checker");
+    assert!(!c1.is_valid(&q));
+    let c2 =
+        ArmChecker::new(&w, id, CheckerOptions::default().with_padding(0.012)).expect("checker");
+    assert!(c2.is_valid(&q));
+}
+
+/// Points on the primitives (covering sphere centres and their extreme points along
+/// the axes), world frame, at `q`.
+fn sample_points(arm: &Chain6, q: &[f64]) -> Vec<Vector3<f64>> {
+    let robot = chain6_robot();
+    let mut poses = vec![Pose::identity(); 8];
+    arm.link_poses(q, &mut poses).expect("fk");
+    let mut out = Vec::new();
+    for p in robot.parts() {
+        let wp = poses[p.link] * p.origin;
+        let r = p.collider.bounding_radius();
+        for d in [
+            Vector3::zeros(),
+            Vector3::x() * r,
+            -Vector3::x() * r,
+            Vector3::y() * r,
+            -Vector3::y() * r,
+            Vector3::z() * r,
+            -Vector3::z() * r,
+        ] {
+            out.push((wp * nalgebra::Point3::from(d)).coords);
+        }
+    }
+    out
+}
+
+#[test]
+fn segment_states_are_at_most_resolution_apart_for_every_robot_point() {
+    let (w, a, _) = cluttered_world();
+    let arm = Chain6::default();
+    for res in [0.005, 0.02] {
+        let c = ArmChecker::new(&w, a, CheckerOptions::default().with_resolution(res))
+            .expect("checker");
+        let mut rng = Pcg64::seed_from_u64(7);
+        let mut worst: f64 = 0.0;
+        for _ in 0..30 {
+            let qa = random_q(&mut rng, 6);
+            let qb = random_q(&mut rng, 6);
+            let n = c.motion_steps(&qa, &qb);
+            let at =
+                |t: f64| -> Vec<f64> { qa.iter().zip(&qb).map(|(x, y)| x + t * (y - x)).collect() };
+            for i in 0..n {
+                // sub-sample between two checked states: no point strays more than res
+                let p0 = sample_points(&arm, &at(i as f64 / n as f64));
+                for s in 1..=4 {
+                    let t = (i as f64 + s as f64 / 4.0) / n as f64;
+                    let p1 = sample_points(&arm, &at(t));
+                    for (x, y) in p0.iter().zip(&p1) {
+                        worst = worst.max((x - y).norm() / res);
+                    }
+                }
+            }
+        }
+        assert!(
+            worst <= 1.0 + 1e-9,
+            "a point moved {worst} x resolution between two checks"
+        );
+        assert!(
+            worst > 0.2,
+            "the bound should not be absurdly loose: {worst}"
+        );
+    }
+}
+
+#[test]
+fn check_motion_returns_the_last_valid_state() {
+    let (w, a, _) = cluttered_world();
+    let c = w.checker(a).expect("checker");
+    let mut rng = Pcg64::seed_from_u64(11);
+    let (mut valid, mut invalid) = (0, 0);
+    while valid < 20 || invalid < 20 {
+        let qa = random_q(&mut rng, 6);
+        let qb: Vec<f64> = qa
+            .iter()
+            .map(|x| (x + common::uniform(&mut rng, -1.0, 1.0)).clamp(-3.0, 3.0))
+            .collect();
+        if !c.is_valid(&qa) {
+            assert_eq!(
+                c.check_motion(&qa, &qb),
+                MotionCheck::Invalid { last_valid: 0.0 }
+            );
+            continue;
+        }
+        let n = c.motion_steps(&qa, &qb);
+        let at =
+            |t: f64| -> Vec<f64> { qa.iter().zip(&qb).map(|(x, y)| x + t * (y - x)).collect() };
+        match c.check_motion(&qa, &qb) {
+            MotionCheck::Valid => {
+                valid += 1;
+                for i in 0..=n {
+                    assert!(c.is_valid(&at(i as f64 / n as f64)));
+                }
+            }
+            MotionCheck::Invalid { last_valid } => {
+                invalid += 1;
+                assert!((0.0..1.0).contains(&last_valid));
+                assert!(c.is_valid(&at(last_valid)));
+                let k = (last_valid * n as f64).round() as usize;
+                assert!(
+                    !c.is_valid(&at((k + 1) as f64 / n as f64)),
+                    "the next state must be invalid"
+                );
+            }
+        }
+    }
+    // joint limits count
+    let mut q = vec![0.0; 6];
+    q[2] = 3.5;
+    assert!(!c.is_valid(&q));
+    assert!(!c.is_valid(&[0.0; 5]));
+    assert!(!c.check_motion(&[0.0; 6], &[0.0; 5]).is_valid());
+}
+
+#[test]
+fn validators_are_shared_across_threads() {
+    fn send_sync<T: Send + Sync>(_: &T) {}
+    let (w, a, _) = cluttered_world();
+    let c = w.checker(a).expect("checker");
+    send_sync(&c);
+    let mut rng = Pcg64::seed_from_u64(3);
+    let qs: Vec<Vec<f64>> = (0..2000).map(|_| random_q(&mut rng, 6)).collect();
+    let serial: Vec<bool> = qs.iter().map(|q| c.is_valid(q)).collect();
+    let parallel: Vec<Vec<bool>> = std::thread::scope(|s| {
+        let hs: Vec<_> = (0..4)
+            .map(|_| s.spawn(|| qs.iter().map(|q| c.is_valid(q)).collect::<Vec<bool>>()))
+            .collect();
+        hs.into_iter().map(|h| h.join().expect("thread")).collect()
+    });
+    for p in parallel {
+        assert_eq!(p, serial);
+    }
+    let dyn_validator: &dyn MotionValidator = &c;
+    assert_eq!(dyn_validator.dof(), 6);
+}
+
+#[test]
+fn the_other_arm_is_an_obstacle() {
+    let mut w = CollisionWorld::new();
+    let a = w
+        .add_robot(
+            "a",
+            chain6_robot(),
+            Pose::translation(-0.3, 0.0, 0.0),
+            &[0.0; 6],
+        )
+        .expect("a");
+    let b = w
+        .add_robot(
+            "b",
+            chain6_robot(),
+            Pose::translation(0.3, 0.0, 0.0),
+            &[0.0; 6],
+        )
+        .expect("b");
+    // arm a leans toward b (joint 2 about y): its upper links reach x ~ +0.3
+    let lean = [0.0, 0.8, 0.0, 0.0, 0.0, 0.0];
+    assert!(w.checker(a).expect("c").is_valid(&[0.0; 6]));
+    assert!(!w.checker(a).expect("c").is_valid(&lean));
+    // b folded away: a may lean
+    w.set_robot_configuration(b, &[0.0, 1.2, 0.0, 0.0, 0.0, 0.0])
+        .expect("b");
+    assert!(w.checker(a).expect("c").is_valid(&lean));
+}
+
+#[test]
+fn self_collision_honours_the_allowed_pairs() {
+    let w = {
+        let mut w = CollisionWorld::new();
+        w.add_robot("a", chain6_robot(), Pose::identity(), &[0.0; 6])
+            .expect("a");
+        w
+    };
+    let c = w
+        .checker(RobotId::clone(&w.robot_id("a").expect("id")))
+        .expect("checker");
+    let robot = chain6_robot();
+    let names: Vec<String> = robot.kinematics().link_names().to_vec();
+    let mut rng = Pcg64::seed_from_u64(5);
+    let mut found = 0;
+    let mut pairs = Vec::new();
+    for _ in 0..5000 {
+        let q = random_q(&mut rng, 6);
+        if let Some(geom_gjk::CollisionPair::SelfCollision(
+            geom_gjk::PartSource::Link(i),
+            geom_gjk::PartSource::Link(k),
+        )) = c.first_collision(&q).expect("check")
+        {
+            found += 1;
+            let (li, lk) = (robot.parts()[i].link, robot.parts()[k].link);
+            assert_ne!(li, lk);
+            assert!(
+                !robot.geometry().allowed.is_allowed(&names[li], &names[lk]),
+                "allowed pair reported"
+            );
+            // the sampled pair list (allowed list ignored) agrees that they touch
+            robot.colliding_link_pairs(&q, &mut pairs).expect("pairs");
+            assert!(pairs.contains(&(li.min(lk), li.max(lk))));
+        }
+    }
+    assert!(found > 50, "self collisions found: {found}");
+    // adjacent links touch at every joint: allowed, so the straight arm is free
+    assert!(c.first_collision(&[0.0; 6]).expect("check").is_none());
+    assert!(c.num_self_pairs() > 0);
+}
