@@ -204,7 +204,7 @@ fn accumulate_sq_diff(d2: &mut [f32; LANES], col: &[f32; LANES], zk: f32) {
 /// (relative error below 3e-7 for `d2 <= 125`, 0 beyond). Lane by lane, each step as its own loop over the
 /// lanes so that every step is one vector instruction.
 #[inline(always)]
-fn exp2_neg_lanes(d2: &[f32; LANES]) -> [f32; LANES] {
+pub fn exp2_neg_lanes(d2: &[f32; LANES]) -> [f32; LANES] {
     const MAGIC: f32 = 12_582_912.0;
     let mut t = [0.0f32; LANES];
     let mut k = [0.0f32; LANES];
