@@ -90,7 +90,7 @@ impl RobotModel {
                 rot[k] = b.r0;
                 pos[k] = b.t0 + b.dir * x;
             } else {
-                let (s, c) = x.sin_cos();
+                let (s, c) = crate::math::sin_cos(x);
                 rot[k] = b.r0 + b.b1 * s + b.b2 * (1.0 - c);
                 pos[k] = b.t0;
             }

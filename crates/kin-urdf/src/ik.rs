@@ -6,8 +6,10 @@
 //! `lambda = mu * E + lambda_min`, `E = e^T W e / 2` (Sugihara's damping, which vanishes
 //! at a solution and so converges quadratically there), clamps `q + dq` into the limits
 //! and accepts the step only if `E` decreased (otherwise `mu` grows). An attempt ends
-//! when the tolerances are met, the iteration budget is spent or progress stalls; the
-//! next attempt starts from a random configuration drawn from `rng`.
+//! when the tolerances are met, the iteration budget is spent or progress stalls (still
+//! more than 5 cm away after 10 iterations: restarting is cheaper than crawling out of a
+//! local minimum or along a limit); the next attempt starts from a random configuration
+//! drawn from `rng`. The defaults were tuned on the Panda with `examples/ik_tune.rs`.
 
 #![allow(clippy::needless_range_loop)] // index loops over q, limits and steps together
 
@@ -33,6 +35,15 @@ pub struct IkConfig {
     pub orientation_weight: f64,
     /// Lower bound of the damping `lambda`.
     pub min_damping: f64,
+    /// Initial factor `mu` of the error-proportional damping `lambda = mu E`.
+    pub initial_damping: f64,
+    /// Largest change of one joint in one iteration (rad or m); longer steps are scaled.
+    pub max_step: f64,
+    /// An attempt is abandoned when, after this many iterations, the position error is
+    /// still above `stall_distance` (a local minimum or a limit trap: restart early).
+    pub stall_iterations: u32,
+    /// See `stall_iterations` (m).
+    pub stall_distance: f64,
 }
 
 impl Default for IkConfig {
@@ -44,6 +55,10 @@ impl Default for IkConfig {
             max_attempts: 50,
             orientation_weight: 0.5,
             min_damping: 1e-9,
+            initial_damping: 1.0,
+            max_step: 1.0,
+            stall_iterations: 10,
+            stall_distance: 0.05,
         }
     }
 }
@@ -163,21 +178,6 @@ impl<K: Kinematics + Clone + 'static> IkSolver<K> {
             }
         }
     }
-
-    fn pose(
-        &self,
-        fast: Option<&RobotModel>,
-        q: &[f64],
-        poses: &mut [Pose],
-    ) -> tamp_core::Result<Pose> {
-        match fast {
-            Some(m) => Ok(m.chain_pose_unchecked(q, self.tool)),
-            None => {
-                self.model.link_poses(q, poses)?;
-                Ok(poses[self.tool])
-            }
-        }
-    }
 }
 
 /// Pose error `[p* - p; log(R* R^T)]`, world axes.
@@ -223,6 +223,7 @@ impl<K: Kinematics + Clone + 'static> InverseKinematics for IkSolver<K> {
         let wr = cfg.orientation_weight;
         let wr2 = wr * wr;
         let mut jac = Matrix6xX::zeros(n);
+        let mut jac_new = Matrix6xX::zeros(n);
         let mut poses = if fast.is_some() {
             Vec::new()
         } else {
@@ -259,9 +260,12 @@ impl<K: Kinematics + Clone + 'static> InverseKinematics for IkSolver<K> {
             let pose = self.pose_jac(fast, &q, &mut jac, &mut poses)?;
             let mut e = pose_error(target, &pose);
             let mut cost = cost_of(&e);
-            let mut mu = 1.0;
+            let mut mu = cfg.initial_damping;
             let mut fails = 0;
-            for _ in 0..cfg.max_iterations {
+            for it in 0..cfg.max_iterations {
+                if it == cfg.stall_iterations && split_err(&e).0 > cfg.stall_distance {
+                    break;
+                }
                 let (pe, oe) = split_err(&e);
                 if pe <= cfg.position_tolerance && oe <= cfg.orientation_tolerance {
                     return Ok(IkSolution {
@@ -296,17 +300,27 @@ impl<K: Kinematics + Clone + 'static> InverseKinematics for IkSolver<K> {
                     y[r] *= wr;
                 }
                 let mut step2 = 0.0;
+                let mut step_max = 0.0f64;
                 for i in 0..n {
                     let dq = jac.column(i).dot(&y);
                     step2 += dq * dq;
-                    q_new[i] = (q[i] + dq).clamp(self.lower[i], self.upper[i]);
+                    step_max = step_max.max(dq.abs());
+                    q_new[i] = dq;
                 }
-                let p_new = self.pose(fast, &q_new, &mut poses)?;
+                let scale = if step_max > cfg.max_step {
+                    cfg.max_step / step_max
+                } else {
+                    1.0
+                };
+                for i in 0..n {
+                    q_new[i] = (q[i] + scale * q_new[i]).clamp(self.lower[i], self.upper[i]);
+                }
+                let p_new = self.pose_jac(fast, &q_new, &mut jac_new, &mut poses)?;
                 let e_new = pose_error(target, &p_new);
                 let c_new = cost_of(&e_new);
                 if c_new < cost {
                     std::mem::swap(&mut q, &mut q_new);
-                    self.pose_jac(fast, &q, &mut jac, &mut poses)?;
+                    std::mem::swap(&mut jac, &mut jac_new);
                     e = e_new;
                     let improvement = (cost - c_new) / cost.max(1e-300);
                     cost = c_new;

@@ -5,6 +5,7 @@ mod dynamics;
 mod error;
 mod ik;
 mod loader;
+mod math;
 mod model;
 pub mod sidecar;
 

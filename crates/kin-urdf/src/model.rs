@@ -450,7 +450,7 @@ impl RobotModel {
         match node.kind {
             NodeKind::Fixed => (node.rot, node.trans),
             NodeKind::Revolute => {
-                let (s, c) = (0.5 * q[node.q]).sin_cos();
+                let (s, c) = crate::math::sin_cos(0.5 * q[node.q]);
                 (node.rot * c + node.rot_axis * s, node.trans)
             }
             NodeKind::Prismatic => (node.rot, node.trans + node.dir * q[node.q]),

@@ -148,10 +148,8 @@ fn non_finite_numbers() {
             "{bad}: {e:?}"
         );
     }
-    let xml = format!(
-        r#"<robot name="t"><link name="a"><inertial><mass value="nan"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link></robot>"#
-    );
-    assert!(matches!(load(&xml), Err(Error::NonFinite { .. })));
+    let xml = r#"<robot name="t"><link name="a"><inertial><mass value="nan"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link></robot>"#;
+    assert!(matches!(load(xml), Err(Error::NonFinite { .. })));
     let j1 = r#"<joint name="j1" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="nan" upper="1" effort="1" velocity="1"/></joint>"#;
     let e = load(&chain(j1, &joint("j2", "fixed", "b", "c", ""))).expect_err("nan limit");
     assert!(
