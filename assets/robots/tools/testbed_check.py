@@ -195,6 +195,8 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--grid", default="7x11")
     ap.add_argument("--json", default=None)
+    ap.add_argument("--places", action="store_true",
+                    help="also: Panda tcp down at 10 cm over a 5 cm grid of the whole whiteboard (any of 4 yaws)")
     a = ap.parse_args()
     with open(a.scene, "rb") as fh:
         sc = tomllib.load(fh)
@@ -326,6 +328,33 @@ def main():
     report["gripper"] = {k: (round(v, 4) if isinstance(v, float) else v) for k, v in gres.items()}
     report["gripper"]["failures"] = fails[:20]
     print("gripper", report["gripper"])
+    if a.places:
+        sx, sy = sc["surface"]["size"][:2]
+        cx, cy = sc["surface"]["center"][:2]
+        rows = []
+        n_in = n_out = r_in = r_out = 0
+        for j in range(int(round(sy / 0.05)) + 1):
+            y = cy - sy / 2 + 0.05 * j
+            row = ""
+            for i in range(int(round(sx / 0.05)) + 1):
+                x = cx - sx / 2 + 0.05 * i
+                p = np.array([x, y, z_top + 0.10])
+                loc = Rreg.T @ (np.array([x, y]) - c)
+                inside = abs(loc[0]) <= reg["size"][0] / 2 + 1e-9 and abs(loc[1]) <= reg["size"][1] / 2 + 1e-9
+                ok = any(solve_valid(grip, pin.SE3(down_rot(math.radians(yd)), p), rng, env,
+                                     home_ws[wiper.spec["name"]], want=1) is not None for yd in (0, 45, 90, 135))
+                row += ("#" if ok else ".") if not inside else ("R" if ok else "r")
+                if inside:
+                    n_in, r_in = n_in + 1, r_in + ok
+                else:
+                    n_out, r_out = n_out + 1, r_out + ok
+            rows.append(row)
+        report["gripper_places"] = {"grid_m": 0.05, "height_m": 0.10, "outside_region_reached": f"{r_out}/{n_out}",
+                                    "inside_region_reached": f"{r_in}/{n_in}",
+                                    "map_rows_from_min_y": rows, "legend": "# . outside region reached / not; R r inside"}
+        print("gripper places", report["gripper_places"]["outside_region_reached"], "outside the region reached")
+        for row in reversed(rows):
+            print("   ", row)
     if a.json:
         with open(a.json, "w") as fh:
             json.dump(report, fh, indent=1)
