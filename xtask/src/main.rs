@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
 mod kin;
+mod train_svm;
 
 /// The clear-and-wipe project's commands.
 #[derive(Parser)]
@@ -19,6 +20,8 @@ struct Cli {
 enum Command {
     /// Inspect a robot model: pose, Jacobian and dynamics of one frame as JSON.
     Kin(kin::Args),
+    /// Label reachability data by planning, train the per-robot SVMs, print Table 1.
+    TrainSvm(train_svm::Args),
 }
 
 /// The repository root (the parent of this crate's folder).
@@ -31,5 +34,6 @@ fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Kin(args) => kin::run(args),
+        Command::TrainSvm(args) => train_svm::run(args),
     }
 }

@@ -1,0 +1,859 @@
+//! `cargo xtask train-svm`: samples tool poses in and beyond each arm's workspace,
+//! labels them by planning from home (IK, then a collision-free RRT-Connect with a
+//! short timeout), trains the reachability SVMs (encoding comparison and a
+//! coarse-to-fine cross-validated grid search), writes `assets/models/<robot>-reach.json`
+//! and prints / writes Table 1.
+//!
+//! Labelling is resumable: every finished sample is appended to
+//! `<data-dir>/<robot>-labels-s<seed>.csv` (poses depend only on the seed and the
+//! sample index), and a rerun labels only what is missing.
+
+use anyhow::{Context, Result, bail};
+use clap::Args as ClapArgs;
+use feasibility_svm::{
+    Accuracies, Encoding, EncodingScore, FEATURE_VERSION, FeatureMap, Kernel, MODEL_FORMAT,
+    MODEL_FORMAT_VERSION, ModelFile, ReachPredictor, Scaler, TrainingInfo,
+};
+use geom_gjk::{ArmChecker, CollisionWorld, RobotCollider};
+use indicatif::{ProgressBar, ProgressStyle};
+use kin_urdf::{IkConfig, IkSolver, RobotModel};
+use motion_rrt::RrtConnect;
+use nalgebra::{Matrix6xX, Quaternion, Translation3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use svm_train::{Confusion, Dataset, GridSearch, SvcParams, train};
+use tamp_core::planning::uniform01;
+use tamp_core::scene::Scene;
+use tamp_core::{InverseKinematics, Kinematics, MotionPlanner, Pose, Problem, Termination};
+
+/// Arguments of `train-svm`.
+#[derive(ClapArgs, Debug, Clone)]
+pub struct Args {
+    /// Which robot(s): indy7, panda or all.
+    #[arg(long, default_value = "all")]
+    pub robot: String,
+    /// Training poses per robot (with --test-only: fresh poses to test on).
+    #[arg(long, default_value_t = 20_000)]
+    pub samples: usize,
+    /// Held-out test poses per robot.
+    #[arg(long, default_value_t = 5_000)]
+    pub test: usize,
+    /// Seed of the pose sampler, the labeller and the folds.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Where the models and table1.json go.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Where the labelled poses (resumable) and the CSV datasets go.
+    #[arg(long)]
+    pub data_dir: Option<PathBuf>,
+    /// Label fresh poses and report the committed model's accuracy; no training.
+    #[arg(long)]
+    pub test_only: bool,
+    /// Samples used for the encoding comparison and the coarse grid (the fine grid
+    /// runs on the whole training set).
+    #[arg(long, default_value_t = 5_000)]
+    pub cv_subsample: usize,
+    /// Cross-validation folds.
+    #[arg(long, default_value_t = 3)]
+    pub folds: usize,
+    /// RRT-Connect timeout per pose (ms).
+    #[arg(long, default_value_t = 200)]
+    pub plan_timeout_ms: u64,
+    /// Collision-free IK solutions tried per pose.
+    #[arg(long, default_value_t = 4)]
+    pub ik_tries: u32,
+}
+
+// ---------------------------------------------------------------------------
+// Labelling
+
+/// Decides whether a tool pose (arm base frame) is feasible.
+pub trait Labeller: Sync {
+    /// Label of `tool_pose`; all random choices from `rng`.
+    fn label(&self, tool_pose: &Pose, rng: &mut Pcg64) -> bool;
+}
+
+/// The paper's labeller: an IK solution that is free of self-collision, reached from
+/// the home configuration by a collision-free RRT-Connect path within a timeout.
+pub struct PlanningLabeller {
+    ik: IkSolver<RobotModel>,
+    checker: ArmChecker,
+    home: Vec<f64>,
+    limits: Vec<tamp_core::JointLimits>,
+    ik_tries: u32,
+    timeout: Duration,
+}
+
+impl Labeller for PlanningLabeller {
+    fn label(&self, tool_pose: &Pose, rng: &mut Pcg64) -> bool {
+        use tamp_core::StateValidator;
+        let mut goals = Vec::new();
+        for t in 0..self.ik_tries {
+            let seed = if t == 0 {
+                Some(self.home.as_slice())
+            } else {
+                None
+            };
+            if let Ok(sol) = self.ik.solve(tool_pose, seed, rng)
+                && self.checker.is_valid(&sol.q)
+            {
+                goals.push(sol.q);
+                break;
+            }
+        }
+        if goals.is_empty() {
+            return false;
+        }
+        let mut planner = RrtConnect::with_limits(self.limits.clone());
+        let problem = Problem {
+            start: self.home.clone(),
+            goals,
+        };
+        planner
+            .solve(
+                &problem,
+                &self.checker,
+                &Termination::timeout(self.timeout),
+                rng,
+            )
+            .is_ok()
+    }
+}
+
+/// One robot as the trainer needs it.
+struct RobotSetup {
+    map: FeatureMap,
+    /// Centre and radius of the sampling ball (base frame).
+    centre: Vector3<f64>,
+    radius: f64,
+    labeller: PlanningLabeller,
+}
+
+/// The feature map of an arm: first joint axis (origin, direction) and the last
+/// joint's frame and axis, from the kinematic model at `q`.
+fn feature_map_of(model: &RobotModel, tool: usize, q: &[f64]) -> Result<FeatureMap> {
+    let n = model.dof();
+    let first = model.joint_link(0).context("model has no joints")?;
+    let last = model.joint_link(n - 1).context("model has no joints")?;
+    let mut jac = Matrix6xX::zeros(n);
+    model.jacobian(q, first, &mut jac)?;
+    let axis0 = Vector3::new(jac[(3, 0)], jac[(4, 0)], jac[(5, 0)]);
+    let origin0 = model.link_pose(q, first)?.translation.vector;
+    model.jacobian(q, last, &mut jac)?;
+    let axis_last_world = Vector3::new(jac[(3, n - 1)], jac[(4, n - 1)], jac[(5, n - 1)]);
+    let t_last = model.link_pose(q, last)?;
+    let t_tool = model.link_pose(q, tool)?;
+    let last_axis = t_last.rotation.inverse() * axis_last_world;
+    let tool_to_last = t_tool.inverse() * t_last;
+    Ok(FeatureMap::new(
+        origin0,
+        axis0,
+        Vector3::x(),
+        tool_to_last,
+        last_axis,
+    )?)
+}
+
+fn setup_robot(name: &str, scene: &Scene, args: &Args) -> Result<RobotSetup> {
+    let spec = scene
+        .robot(name)
+        .with_context(|| format!("robot `{name}` is not in the scene"))?;
+    let assets = crate::repo_root().join("assets");
+    let urdf = spec.urdf_path(&assets);
+    let loaded =
+        RobotModel::load(&urdf).with_context(|| format!("loading `{}`", urdf.display()))?;
+    let locked: Vec<(&str, f64)> = spec
+        .locked_joints
+        .iter()
+        .map(|(k, v)| (k.as_str(), *v))
+        .collect();
+    let model = loaded.model.with_locked_joints(&locked)?;
+    let home = spec.home.clone();
+    if home.len() != model.dof() {
+        bail!(
+            "{name}: home has {} joints, the model {}",
+            home.len(),
+            model.dof()
+        );
+    }
+    let tool = model.link_id(&spec.tool_link)?;
+    let map = feature_map_of(&model, tool, &home)?;
+    // Reach: farthest tool position from the shoulder (the second joint's origin at
+    // home) over random configurations; poses are sampled in a ball 10 % larger.
+    let shoulder = model.joint_link(1).context("model has one joint only")?;
+    let centre = model.link_pose(&home, shoulder)?.translation.vector;
+    let mut rng = Pcg64::seed_from_u64(0x5eed);
+    let mut reach: f64 = 0.0;
+    let limits = model.joint_limits().to_vec();
+    let mut q = vec![0.0; model.dof()];
+    for _ in 0..4000 {
+        for (v, l) in q.iter_mut().zip(&limits) {
+            *v = l.lower + uniform01(&mut rng) * l.span();
+        }
+        let p = model.link_pose(&q, tool)?.translation.vector;
+        reach = reach.max((p - centre).norm());
+    }
+    let kin: Arc<dyn Kinematics> = Arc::new(model.clone());
+    let collider = Arc::new(RobotCollider::new(kin, &loaded.geometry)?);
+    let mut world = CollisionWorld::new();
+    let id = world.add_robot(name, collider, Pose::identity(), &home)?;
+    let checker = world.checker(id)?;
+    {
+        use tamp_core::StateValidator;
+        if !checker.is_valid(&home) {
+            bail!("{name}: the home configuration is in self-collision");
+        }
+    }
+    let ik = IkSolver::new(
+        model,
+        &spec.tool_link,
+        IkConfig::default().with_attempts(20),
+    )?;
+    Ok(RobotSetup {
+        map,
+        centre,
+        radius: 1.1 * reach,
+        labeller: PlanningLabeller {
+            ik,
+            checker,
+            home,
+            limits,
+            ik_tries: args.ik_tries,
+            timeout: Duration::from_millis(args.plan_timeout_ms),
+        },
+    })
+}
+
+/// The RNG of sample `index` of stream `seed` (independent of thread scheduling).
+fn sample_rng(seed: u64, index: u64) -> Pcg64 {
+    Pcg64::seed_from_u64(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ index)
+}
+
+/// A random tool pose: position uniform in the ball, orientation uniform (Shoemake).
+fn sample_pose(centre: &Vector3<f64>, radius: f64, rng: &mut Pcg64) -> Pose {
+    let p = loop {
+        let v = Vector3::new(
+            2.0 * uniform01(rng) - 1.0,
+            2.0 * uniform01(rng) - 1.0,
+            2.0 * uniform01(rng) - 1.0,
+        );
+        if v.norm_squared() <= 1.0 {
+            break centre + radius * v;
+        }
+    };
+    let (u1, u2, u3) = (uniform01(rng), uniform01(rng), uniform01(rng));
+    let tau = std::f64::consts::TAU;
+    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+    let q = Quaternion::new(
+        a * (tau * u2).sin(),
+        a * (tau * u2).cos(),
+        b * (tau * u3).sin(),
+        b * (tau * u3).cos(),
+    );
+    Pose::from_parts(Translation3::from(p), UnitQuaternion::from_quaternion(q))
+}
+
+/// A labelled pose as stored in the resumable file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LabelledPose {
+    pose: Pose,
+    feasible: bool,
+}
+
+const LABEL_HEADER: &str = "index,x,y,z,qw,qx,qy,qz,label";
+
+fn read_labels(path: &Path) -> Result<BTreeMap<u64, LabelledPose>> {
+    let mut out = BTreeMap::new();
+    if !path.is_file() {
+        return Ok(out);
+    }
+    let f = std::fs::File::open(path)?;
+    for (k, line) in std::io::BufReader::new(f).lines().enumerate() {
+        let line = line?;
+        if k == 0 || line.trim().is_empty() {
+            continue;
+        }
+        let cells: Vec<&str> = line.split(',').collect();
+        // A torn last line (interrupted write) is skipped, not an error.
+        if cells.len() != 9 {
+            continue;
+        }
+        let nums: Option<Vec<f64>> = cells[1..8].iter().map(|c| c.parse().ok()).collect();
+        let (Ok(index), Some(n), Ok(label)) =
+            (cells[0].parse::<u64>(), nums, cells[8].parse::<u8>())
+        else {
+            continue;
+        };
+        // Written from a unit quaternion with round-trip precision: keep it as is.
+        let q = UnitQuaternion::new_unchecked(Quaternion::new(n[3], n[4], n[5], n[6]));
+        out.insert(
+            index,
+            LabelledPose {
+                pose: Pose::from_parts(Translation3::new(n[0], n[1], n[2]), q),
+                feasible: label == 1,
+            },
+        );
+    }
+    Ok(out)
+}
+
+/// Labels samples `range` of stream `seed` (resuming from `path`) and returns them in
+/// index order.
+fn label_range(
+    robot: &str,
+    centre: &Vector3<f64>,
+    radius: f64,
+    labeller: &dyn Labeller,
+    seed: u64,
+    range: std::ops::Range<u64>,
+    path: &Path,
+) -> Result<Vec<LabelledPose>> {
+    let mut done = read_labels(path)?;
+    let todo: Vec<u64> = range.clone().filter(|i| !done.contains_key(i)).collect();
+    if !todo.is_empty() {
+        let new_file = !path.is_file();
+        let mut file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(path)
+            .with_context(|| format!("opening `{}`", path.display()))?;
+        if new_file {
+            writeln!(file, "{LABEL_HEADER}")?;
+        }
+        let bar = ProgressBar::new(todo.len() as u64);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} ({per_sec}, eta {eta})",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar.set_prefix(format!("labelling {robot}"));
+        for chunk in todo.chunks(512) {
+            let labelled: Vec<(u64, LabelledPose)> = chunk
+                .par_iter()
+                .map(|&i| {
+                    let mut rng = sample_rng(seed, i);
+                    let pose = sample_pose(centre, radius, &mut rng);
+                    let feasible = labeller.label(&pose, &mut rng);
+                    bar.inc(1);
+                    (i, LabelledPose { pose, feasible })
+                })
+                .collect();
+            let mut text = String::new();
+            for (i, l) in &labelled {
+                let t = l.pose.translation.vector;
+                let q = l.pose.rotation;
+                text.push_str(&format!(
+                    "{i},{},{},{},{},{},{},{},{}\n",
+                    t.x,
+                    t.y,
+                    t.z,
+                    q.w,
+                    q.i,
+                    q.j,
+                    q.k,
+                    u8::from(l.feasible)
+                ));
+            }
+            file.write_all(text.as_bytes())?;
+            file.flush()?;
+            done.extend(labelled);
+        }
+        bar.finish_and_clear();
+    }
+    Ok(range.filter_map(|i| done.get(&i).copied()).collect())
+}
+
+fn to_dataset(map: &FeatureMap, poses: &[LabelledPose]) -> Result<Dataset> {
+    Ok(Dataset::new(
+        poses.iter().map(|p| map.features(&p.pose)).collect(),
+        poses.iter().map(|p| p.feasible).collect(),
+    )?)
+}
+
+// ---------------------------------------------------------------------------
+// Training and reporting
+
+/// One row of Table 1.
+#[derive(Debug, Clone, Serialize)]
+pub struct TableRow {
+    /// Robot name.
+    pub robot: String,
+    /// Feasible-class accuracy on the test set.
+    pub feasible_acc: f64,
+    /// Infeasible-class accuracy on the test set.
+    pub infeasible_acc: f64,
+    /// Overall accuracy on the test set.
+    pub all_acc: f64,
+    /// Training samples.
+    pub n_train: usize,
+    /// Test samples.
+    pub n_test: usize,
+    /// Support vectors.
+    pub n_sv: usize,
+    /// Training time of the final model (s).
+    pub train_s: f64,
+    /// Median prediction time per pose (ns), pose to label, fast path.
+    pub predict_ns_median: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct Table {
+    robots: Vec<TableRow>,
+}
+
+/// Encoding comparison and grid search on a subsample, fine grid on the whole set,
+/// final training. Returns the model file (without test figures) and the training time.
+fn train_model(
+    robot: &str,
+    map: &FeatureMap,
+    train_set: &Dataset,
+    args: &Args,
+) -> Result<(ModelFile, f64)> {
+    let base = SvcParams::new(1.0, 1.0).cache_mb(200.0).check()?;
+    let n_sub = args.cv_subsample.min(train_set.len());
+    let sub = train_set.subset(&(0..n_sub).collect::<Vec<_>>());
+    let coarse = GridSearch {
+        log2_c: vec![1.0, 3.0, 5.0, 7.0, 9.0, 11.0],
+        log2_gamma: vec![-3.0, -1.0, 1.0, 3.0],
+        folds: args.folds,
+        refine_rounds: 1,
+        refine_step: 1.0,
+        seed: args.seed,
+    };
+    let mut scores = Vec::new();
+    for enc in Encoding::ALL {
+        let t0 = Instant::now();
+        let mut x = sub.encode(enc);
+        let scaler = Scaler::fit(&x, enc.dim())?;
+        x.chunks_mut(enc.dim()).for_each(|r| scaler.apply(r));
+        let r = coarse.run(&x, enc.dim(), &sub.labels, &base)?;
+        eprintln!(
+            "{robot}: encoding {:<16} cv accuracy {:.4} at C = 2^{}, gamma = 2^{} ({} points, {:.1} s)",
+            enc.name(),
+            r.best.cv_accuracy,
+            r.best.log2_c,
+            r.best.log2_gamma,
+            r.evaluated.len(),
+            t0.elapsed().as_secs_f64()
+        );
+        scores.push((enc, r.best));
+    }
+    let (enc, best) = scores
+        .iter()
+        .copied()
+        .reduce(|a, b| {
+            if b.1.cv_accuracy > a.1.cv_accuracy {
+                b
+            } else {
+                a
+            }
+        })
+        .context("no encoding")?;
+    let mut x = train_set.encode(enc);
+    let scaler = Scaler::fit(&x, enc.dim())?;
+    x.chunks_mut(enc.dim()).for_each(|r| scaler.apply(r));
+    let t0 = Instant::now();
+    let fine = GridSearch {
+        log2_c: vec![best.log2_c],
+        log2_gamma: vec![best.log2_gamma],
+        folds: args.folds,
+        refine_rounds: 1,
+        refine_step: 0.5,
+        seed: args.seed,
+    }
+    .run(&x, enc.dim(), &train_set.labels, &base)?;
+    eprintln!(
+        "{robot}: fine grid on {} samples: cv accuracy {:.4} at C = 2^{}, gamma = 2^{} ({:.1} s)",
+        train_set.len(),
+        fine.best.cv_accuracy,
+        fine.best.log2_c,
+        fine.best.log2_gamma,
+        t0.elapsed().as_secs_f64()
+    );
+    let params = base.with_c_gamma(fine.best.c(), fine.best.gamma())?;
+    let t0 = Instant::now();
+    let model = train(&x, enc.dim(), &train_set.labels, &params)?;
+    let train_s = t0.elapsed().as_secs_f64();
+    let predicted: Vec<bool> = x.chunks(enc.dim()).map(|r| model.predict(r)).collect();
+    let train_acc = Confusion::from_labels(&train_set.labels, &predicted).accuracies();
+    let svm = model.to_rbf_svm()?;
+    let file = ModelFile {
+        format: MODEL_FORMAT.into(),
+        format_version: MODEL_FORMAT_VERSION,
+        robot: robot.into(),
+        feature_version: FEATURE_VERSION,
+        encoding: enc,
+        feature_map: map.spec().clone(),
+        scaler,
+        kernel: Kernel::Rbf { gamma: svm.gamma() },
+        support_vectors: svm
+            .support_vectors()
+            .chunks(enc.dim())
+            .map(<[f64]>::to_vec)
+            .collect(),
+        coefficients: svm.coef().to_vec(),
+        bias: svm.bias(),
+        threshold: 0.0,
+        training: TrainingInfo {
+            set_hash: train_set.hash(),
+            n_train: train_set.len(),
+            c: params.c(),
+            class_weights: params.class_weights(),
+            cv_accuracy: Some(fine.best.cv_accuracy),
+            train: Some(train_acc),
+            test: None,
+            encoding_scores: scores
+                .iter()
+                .map(|(e, b)| EncodingScore {
+                    encoding: *e,
+                    cv_accuracy: b.cv_accuracy,
+                    c: b.c(),
+                    gamma: b.gamma(),
+                })
+                .collect(),
+            train_s: Some(train_s),
+            notes: format!(
+                "labels: IK ({} collision-free tries, 20 restarts) + RRT-Connect from home, \
+                 {} ms timeout, self-collision only; poses uniform in a ball of 1.1x reach \
+                 about the shoulder, uniform orientation; sampler seed {}; \
+                 encodings compared by {}-fold CV on {} samples",
+                args.ik_tries, args.plan_timeout_ms, args.seed, args.folds, n_sub
+            ),
+        },
+    };
+    Ok((file, train_s))
+}
+
+/// Accuracies of a predictor on a labelled set, the median time per prediction
+/// (pose to label) and the number of labels on which the f32 and f64 paths differ.
+fn evaluate(p: &ReachPredictor, poses: &[LabelledPose]) -> (Accuracies, f64, usize) {
+    use tamp_core::FeasibilityPredictor;
+    let mut times = Vec::with_capacity(poses.len());
+    let mut predicted = Vec::with_capacity(poses.len());
+    let mut disagree = 0;
+    for lp in poses {
+        let t0 = Instant::now();
+        let pred = p.predict(std::hint::black_box(&lp.pose));
+        times.push(t0.elapsed().as_nanos() as f64);
+        predicted.push(pred.feasible);
+        if (p.decision_reference(&lp.pose) > p.threshold()) != pred.feasible {
+            disagree += 1;
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    let median = times.get(times.len() / 2).copied().unwrap_or(f64::NAN);
+    let truth: Vec<bool> = poses.iter().map(|l| l.feasible).collect();
+    (
+        Confusion::from_labels(&truth, &predicted).accuracies(),
+        median,
+        disagree,
+    )
+}
+
+fn print_table(rows: &[TableRow]) {
+    println!(
+        "{:<8} {:>9} {:>11} {:>8} {:>8} {:>7} {:>6} {:>9} {:>12}",
+        "robot",
+        "feasible",
+        "infeasible",
+        "all",
+        "n_train",
+        "n_test",
+        "n_sv",
+        "train_s",
+        "predict_ns"
+    );
+    for r in rows {
+        println!(
+            "{:<8} {:>8.2}% {:>10.2}% {:>7.2}% {:>8} {:>7} {:>6} {:>9.2} {:>12.0}",
+            r.robot,
+            100.0 * r.feasible_acc,
+            100.0 * r.infeasible_acc,
+            100.0 * r.all_acc,
+            r.n_train,
+            r.n_test,
+            r.n_sv,
+            r.train_s,
+            r.predict_ns_median
+        );
+    }
+}
+
+/// Runs the command.
+pub fn run(args: Args) -> Result<()> {
+    let robots: Vec<&str> = match args.robot.as_str() {
+        "all" => vec!["indy7", "panda"],
+        "indy7" => vec!["indy7"],
+        "panda" => vec!["panda"],
+        other => bail!("unknown robot `{other}` (indy7, panda or all)"),
+    };
+    let root = crate::repo_root();
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| root.join("assets/models"));
+    let data_dir = args
+        .data_dir
+        .clone()
+        .unwrap_or_else(|| root.join("target/train-svm"));
+    std::fs::create_dir_all(&out)?;
+    std::fs::create_dir_all(&data_dir)?;
+    let scene = Scene::from_file(root.join("assets/scenes/testbed.toml"))?;
+    let mut rows = Vec::new();
+    for name in robots {
+        let setup = setup_robot(name, &scene, &args)?;
+        eprintln!(
+            "{name}: sampling ball radius {:.3} m about {:?}",
+            setup.radius,
+            setup.centre.as_slice()
+        );
+        let model_path = out.join(format!("{name}-reach.json"));
+        if args.test_only {
+            let text = std::fs::read_to_string(&model_path)
+                .with_context(|| format!("reading `{}`", model_path.display()))?;
+            let predictor = ReachPredictor::from_json(&text)?;
+            // A stream of its own: fresh poses, not the training ones.
+            let stream = args.seed ^ 0x7e57_0000_0000_0000;
+            let t0 = Instant::now();
+            let poses = label_range(
+                name,
+                &setup.centre,
+                setup.radius,
+                &setup.labeller,
+                stream,
+                0..args.samples as u64,
+                &data_dir.join(format!("{name}-labels-test-s{}.csv", args.seed)),
+            )?;
+            eprintln!(
+                "{name}: {} poses labelled in {:.1} s",
+                poses.len(),
+                t0.elapsed().as_secs_f64()
+            );
+            let (acc, ns, disagree) = evaluate(&predictor, &poses);
+            eprintln!(
+                "{name}: f32 and f64 paths disagree on {disagree} of {} labels",
+                poses.len()
+            );
+            rows.push(TableRow {
+                robot: name.into(),
+                feasible_acc: acc.feasible_acc,
+                infeasible_acc: acc.infeasible_acc,
+                all_acc: acc.all_acc,
+                n_train: predictor.model().training.n_train,
+                n_test: poses.len(),
+                n_sv: predictor.n_sv(),
+                train_s: predictor.model().training.train_s.unwrap_or(f64::NAN),
+                predict_ns_median: ns,
+            });
+            continue;
+        }
+        let total = (args.samples + args.test) as u64;
+        let t0 = Instant::now();
+        let poses = label_range(
+            name,
+            &setup.centre,
+            setup.radius,
+            &setup.labeller,
+            args.seed,
+            0..total,
+            &data_dir.join(format!("{name}-labels-s{}.csv", args.seed)),
+        )?;
+        eprintln!(
+            "{name}: {} poses labelled ({:.1} % feasible) in {:.1} s (resumed samples included)",
+            poses.len(),
+            100.0 * poses.iter().filter(|p| p.feasible).count() as f64 / poses.len().max(1) as f64,
+            t0.elapsed().as_secs_f64()
+        );
+        let (train_poses, test_poses) = poses.split_at(args.samples.min(poses.len()));
+        let train_set = to_dataset(&setup.map, train_poses)?;
+        let test_set = to_dataset(&setup.map, test_poses)?;
+        let (mut file, train_s) = train_model(name, &setup.map, &train_set, &args)?;
+        train_set.write_csv_file(
+            &data_dir.join(format!("{name}-train.csv")),
+            Some(file.encoding),
+        )?;
+        test_set.write_csv_file(
+            &data_dir.join(format!("{name}-test.csv")),
+            Some(file.encoding),
+        )?;
+        let predictor = ReachPredictor::from_model(file.clone())?;
+        let (acc, ns, disagree) = evaluate(&predictor, test_poses);
+        eprintln!(
+            "{name}: f32 and f64 paths disagree on {disagree} of {} test labels",
+            test_poses.len()
+        );
+        file.training.test = Some(acc.clone());
+        std::fs::write(&model_path, file.to_json()?)?;
+        eprintln!("{name}: wrote {}", model_path.display());
+        rows.push(TableRow {
+            robot: name.into(),
+            feasible_acc: acc.feasible_acc,
+            infeasible_acc: acc.infeasible_acc,
+            all_acc: acc.all_acc,
+            n_train: train_set.len(),
+            n_test: test_set.len(),
+            n_sv: predictor.n_sv(),
+            train_s,
+            predict_ns_median: ns,
+        });
+    }
+    print_table(&rows);
+    let table_path = out.join(if args.test_only {
+        "table1-test-only.json"
+    } else {
+        "table1.json"
+    });
+    std::fs::write(
+        &table_path,
+        serde_json::to_string_pretty(&Table { robots: rows })?,
+    )?;
+    eprintln!("wrote {}", table_path.display());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Feasible when the tool is within 0.8 m of the origin.
+    struct BallLabeller;
+    impl Labeller for BallLabeller {
+        fn label(&self, p: &Pose, _rng: &mut Pcg64) -> bool {
+            p.translation.vector.norm() < 0.8
+        }
+    }
+
+    #[test]
+    fn labelling_resumes_without_relabelling_and_is_deterministic() -> Result<()> {
+        let dir = std::env::temp_dir().join(format!("train-svm-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir)?;
+        let path = dir.join("labels.csv");
+        let _ = std::fs::remove_file(&path);
+        let c = Vector3::zeros();
+        let first = label_range("t", &c, 1.2, &BallLabeller, 3, 0..300, &path)?;
+        let again = label_range("t", &c, 1.2, &BallLabeller, 3, 0..500, &path)?;
+        assert_eq!(again.len(), 500);
+        for (a, b) in again[..300].iter().zip(&first) {
+            assert_eq!(a.feasible, b.feasible);
+            assert!((a.pose.translation.vector - b.pose.translation.vector).norm() < 1e-15);
+            assert!(a.pose.rotation.angle_to(&b.pose.rotation) < 1e-12);
+        }
+        let lines = std::fs::read_to_string(&path)?.lines().count();
+        assert_eq!(lines, 501, "header + 500 samples, none labelled twice");
+        let fresh = dir.join("fresh.csv");
+        let _ = std::fs::remove_file(&fresh);
+        let direct = label_range("t", &c, 1.2, &BallLabeller, 3, 0..500, &fresh)?;
+        for (a, b) in direct.iter().zip(&again) {
+            assert_eq!(a.feasible, b.feasible);
+            assert!((a.pose.translation.vector - b.pose.translation.vector).norm() < 1e-12);
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+        Ok(())
+    }
+
+    /// Tool poses of random collision-free configurations are reachable: the
+    /// labeller must call (nearly) all of them feasible.
+    #[test]
+    fn labeller_accepts_poses_of_valid_configurations() -> Result<()> {
+        use tamp_core::StateValidator;
+        let root = crate::repo_root();
+        let scene = Scene::from_file(root.join("assets/scenes/testbed.toml"))?;
+        let args = Args {
+            robot: "indy7".into(),
+            samples: 0,
+            test: 0,
+            seed: 1,
+            out: None,
+            data_dir: None,
+            test_only: false,
+            cv_subsample: 0,
+            folds: 3,
+            plan_timeout_ms: 200,
+            ik_tries: 4,
+        };
+        for name in ["indy7", "panda"] {
+            let setup = setup_robot(name, &scene, &args)?;
+            let lab = &setup.labeller;
+            let model = lab.ik.model();
+            let tool = lab.ik.tool();
+            let mut rng = Pcg64::seed_from_u64(11);
+            let (mut n, mut ok) = (0, 0);
+            let mut q = vec![0.0; model.dof()];
+            while n < 60 {
+                for (v, l) in q.iter_mut().zip(&lab.limits) {
+                    *v = l.lower + uniform01(&mut rng) * l.span();
+                }
+                if !lab.checker.is_valid(&q) {
+                    continue;
+                }
+                n += 1;
+                let pose = model.link_pose(&q, tool)?;
+                if lab.label(&pose, &mut rng) {
+                    ok += 1;
+                }
+            }
+            assert!(
+                ok >= 57,
+                "{name}: {ok} of {n} reachable poses labelled feasible"
+            );
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn sampled_poses_fill_the_ball() {
+        let mut rng = sample_rng(1, 0);
+        let c = Vector3::new(0.0, 0.0, 0.3);
+        let mut inside_half = 0;
+        for _ in 0..4000 {
+            let p = sample_pose(&c, 1.0, &mut rng);
+            let d = (p.translation.vector - c).norm();
+            assert!(d <= 1.0 + 1e-12);
+            assert!((p.rotation.norm() - 1.0).abs() < 1e-12);
+            if d < 0.5 {
+                inside_half += 1;
+            }
+        }
+        // Uniform in volume: 1/8 of the samples within half the radius.
+        assert!(
+            (inside_half as f64 / 4000.0 - 0.125).abs() < 0.03,
+            "{inside_half}"
+        );
+    }
+
+    #[test]
+    fn feature_map_of_the_indy7_puts_the_first_axis_on_base_z() -> Result<()> {
+        let root = crate::repo_root();
+        let loaded = RobotModel::load(root.join("assets/robots/indy7/indy7.urdf"))?;
+        let model = loaded.model;
+        let tool = model.link_id("wiper_pad")?;
+        let q = vec![0.1; model.dof()];
+        let map = feature_map_of(&model, tool, &q)?;
+        let s = map.spec();
+        assert!((Vector3::from(s.axis_direction) - Vector3::z()).norm() < 1e-9);
+        // The last joint's frame from the tool pose equals the link pose.
+        let last = model.joint_link(model.dof() - 1).context("joint")?;
+        let t_tool = model.link_pose(&q, tool)?;
+        let t_last = model.link_pose(&q, last)?;
+        let got = map.last_joint_pose(&t_tool);
+        assert!((got.translation.vector - t_last.translation.vector).norm() < 1e-9);
+        // Features are unchanged by the last joint's own angle.
+        let mut q2 = q.clone();
+        q2[model.dof() - 1] += 1.0;
+        let f1 = map.features(&t_tool);
+        let f2 = map.features(&model.link_pose(&q2, tool)?);
+        for (a, b) in f1.to_array().iter().zip(f2.to_array()) {
+            assert!((a - b).abs() < 1e-9, "{f1:?} {f2:?}");
+        }
+        Ok(())
+    }
+}
