@@ -62,13 +62,11 @@ pub struct NricController<D: Dynamics> {
     started: bool,
     info: StepInfo,
     // scratch
-    zeros: Vec<f64>,
     mass: DMatrix<f64>,
     chol: DMatrix<f64>,
     jac_n: Matrix6xX<f64>,
     jac_r: Matrix6xX<f64>,
     bias: DVector<f64>,
-    grav_n: DVector<f64>,
     grav_q: DVector<f64>,
     tau_ext: DVector<f64>,
     qdd: DVector<f64>,
@@ -113,13 +111,11 @@ impl<D: Dynamics> NricController<D> {
                 tau_aux_max: 0.0,
                 saturated: false,
             },
-            zeros: vec![0.0; dof],
             mass: DMatrix::zeros(dof, dof),
             chol: DMatrix::zeros(dof, dof),
             jac_n: Matrix6xX::zeros(dof),
             jac_r: Matrix6xX::zeros(dof),
             bias: v(),
-            grav_n: v(),
             grav_q: v(),
             tau_ext: v(),
             qdd: v(),
@@ -281,21 +277,11 @@ impl<D: Dynamics> Controller for NricController<D> {
         // 1: nominal terms at (q_n, qd_n); real Jacobian and gravity at q
         let m = &self.model;
         m.mass_matrix(self.qn.as_slice(), &mut self.mass)?;
-        m.inverse_dynamics(
-            self.qn.as_slice(),
-            self.qdn.as_slice(),
-            &self.zeros,
-            &mut self.bias,
-        )?;
-        m.inverse_dynamics(
-            self.qn.as_slice(),
-            &self.zeros,
-            &self.zeros,
-            &mut self.grav_n,
-        )?;
-        m.inverse_dynamics(measured.q, &self.zeros, &self.zeros, &mut self.grav_q)?;
+        // coriolis / gravity rather than inverse_dynamics with zero buffers: kin-urdf
+        // overrides both with allocation-free partial RNEA passes
+        m.coriolis(self.qn.as_slice(), self.qdn.as_slice(), &mut self.bias)?;
+        m.gravity(measured.q, &mut self.grav_q)?;
         m.jacobian(measured.q, self.cfg.tool_link, &mut self.jac_r)?;
-        self.bias -= &self.grav_n; // now C_n qd_n
         for c in 0..n {
             self.tau_ext[c] = self.jac_r.fixed_view::<3, 1>(0, c).dot(&f_meas);
         }

@@ -59,6 +59,9 @@ impl<D: Kinematics> Kinematics for MassScaled<D> {
     fn link_poses(&self, q: &[f64], poses: &mut [Pose]) -> tamp_core::Result<()> {
         self.inner.link_poses(q, poses)
     }
+    fn link_pose(&self, q: &[f64], link: usize) -> tamp_core::Result<Pose> {
+        self.inner.link_pose(q, link)
+    }
     fn jacobian(&self, q: &[f64], link: usize, jac: &mut Matrix6xX<f64>) -> tamp_core::Result<()> {
         self.inner.jacobian(q, link, jac)
     }
@@ -82,6 +85,21 @@ impl<D: Dynamics> Dynamics for MassScaled<D> {
     ) -> tamp_core::Result<()> {
         self.inner.inverse_dynamics(q, qd, qdd, tau)?;
         *tau *= self.scale;
+        Ok(())
+    }
+    fn gravity(&self, q: &[f64], g: &mut DVector<f64>) -> tamp_core::Result<()> {
+        self.inner.gravity(q, g)?;
+        *g *= self.scale;
+        Ok(())
+    }
+    fn bias_forces(&self, q: &[f64], qd: &[f64], b: &mut DVector<f64>) -> tamp_core::Result<()> {
+        self.inner.bias_forces(q, qd, b)?;
+        *b *= self.scale;
+        Ok(())
+    }
+    fn coriolis(&self, q: &[f64], qd: &[f64], c: &mut DVector<f64>) -> tamp_core::Result<()> {
+        self.inner.coriolis(q, qd, c)?;
+        *c *= self.scale;
         Ok(())
     }
 }

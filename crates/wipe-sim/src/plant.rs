@@ -133,6 +133,14 @@ pub struct PlantConfig {
     /// Bound on `h sqrt(K / m_eff)` for the contact (semi-implicit Euler is stable
     /// below 2; default 0.5).
     pub max_omega_h: f64,
+    /// Substeps between evaluations of the rigid-body terms `M` (with its Cholesky
+    /// factor) and `C qd + g` and of the pad's pose and Jacobian; contact forces,
+    /// friction and integration run every substep, with the pad pose advanced in
+    /// between by the held Jacobian (`p = p0 + J (q - q0)`, error O(|q - q0|^2)).
+    /// Default 1 (everything every substep); `k` evaluates them at `1/k` of the
+    /// substep rate (a multirate integrator: with 5 substeps per 1 kHz tick, once per
+    /// tick), which is what makes a 6-DoF arm run at over 100x real time.
+    pub dynamics_every: usize,
 }
 
 impl PlantConfig {
@@ -147,6 +155,7 @@ impl PlantConfig {
             max_kinetic_energy: 1e3,
             max_joint_velocity: 50.0,
             max_omega_h: 0.5,
+            dynamics_every: 1,
         }
     }
 }
@@ -184,13 +193,18 @@ pub struct ArmPlant<D: Dynamics> {
     contact: ContactState,
     kinetic: f64,
     // scratch
-    zeros: Vec<f64>,
     poses: Vec<Pose>,
     jac: Matrix6xX<f64>,
     mass: DMatrix<f64>,
     rhs: DVector<f64>,
     bias: DVector<f64>,
     tau_cmd: Vec<f64>,
+    /// `M` factored (lower Cholesky) at the last refresh.
+    chol: DMatrix<f64>,
+    substeps_since_refresh: usize,
+    /// Joint positions and pad pose at the last exact kinematics evaluation.
+    q_ref: Vec<f64>,
+    pad_ref: Pose,
 }
 
 impl<D: Dynamics> ArmPlant<D> {
@@ -220,6 +234,11 @@ impl<D: Dynamics> ArmPlant<D> {
             if v.iter().any(|x| x.is_nan() || *x < 0.0) {
                 return Err(Error::InvalidConfig(format!("{what} must be non-negative")));
             }
+        }
+        if cfg.dynamics_every == 0 {
+            return Err(Error::InvalidConfig(
+                "dynamics_every must be at least 1".into(),
+            ));
         }
         if !(cfg.max_substep > 0.0 && cfg.max_substep.is_finite()) {
             return Err(Error::InvalidConfig("max_substep must be positive".into()));
@@ -274,13 +293,16 @@ impl<D: Dynamics> ArmPlant<D> {
                 pad_velocity: Vector3::zeros(),
             },
             kinetic: 0.0,
-            zeros: vec![0.0; dof],
             poses: vec![Pose::identity(); model.num_links()],
             jac: Matrix6xX::zeros(dof),
             mass: DMatrix::zeros(dof, dof),
             rhs: DVector::zeros(dof),
             bias: DVector::zeros(dof),
             tau_cmd: vec![0.0; dof],
+            chol: DMatrix::zeros(dof, dof),
+            substeps_since_refresh: usize::MAX,
+            q_ref: q0.to_vec(),
+            pad_ref: Pose::identity(),
             model,
             cfg,
             pad,
@@ -323,9 +345,11 @@ impl<D: Dynamics> ArmPlant<D> {
     pub fn kinetic_energy(&self) -> f64 {
         self.kinetic
     }
-    /// Link poses at the current state (world).
-    pub fn link_poses(&self) -> &[Pose] {
-        &self.poses
+    /// Link poses at the current state (world), evaluated on demand (e.g. for the hand
+    /// link carrying an obstacle, see [`crate::Obstacles::update`]).
+    pub fn link_poses(&mut self) -> Result<&[Pose]> {
+        self.model.link_poses(&self.q, &mut self.poses)?;
+        Ok(&self.poses)
     }
 
     /// Puts the plant at `(q, qd)` and refreshes the contact state.
@@ -335,6 +359,7 @@ impl<D: Dynamics> ArmPlant<D> {
         self.q.copy_from_slice(q);
         self.qd.copy_from_slice(qd);
         self.contact_forces()?;
+        self.substeps_since_refresh = usize::MAX;
         Ok(())
     }
 
@@ -356,6 +381,7 @@ impl<D: Dynamics> ArmPlant<D> {
         self.bias.copy_from(&self.rhs);
         cholesky_solve(&self.mass, &mut self.bias);
         let inv_m = self.rhs.dot(&self.bias);
+        self.substeps_since_refresh = usize::MAX; // the mass and bias buffers were reused
         let h = self.cfg.max_substep;
         // spring: h w with w = sqrt(K / m); damper: h b / (2 m) (semi-implicit Euler
         // is stable for both below 1 with margin, at 2 in the limit)
@@ -375,15 +401,39 @@ impl<D: Dynamics> ArmPlant<D> {
         Ok(())
     }
 
-    /// Pad pose, Jacobian and contact wrench at the current state; the generalised
-    /// contact torque `J^T [F; m]` into `rhs` (added).
+    /// Pad pose, Jacobian and contact wrench at the current state, exactly.
     fn contact_forces(&mut self) -> Result<()> {
+        self.contact_forces_at(true)
+    }
+
+    /// Pad pose, Jacobian and contact wrench at the current state.
+    ///
+    /// `exact`: evaluate the pad's pose and Jacobian at `q`; otherwise advance the pose
+    /// held at the last exact evaluation by the held Jacobian, `p = p0 + J_v (q - q0)`,
+    /// `R = exp(J_w (q - q0)) R0` (error O(|q - q0|^2), about 1e-8 m within a 1 ms tick).
+    fn contact_forces_at(&mut self, exact: bool) -> Result<()> {
         let Some(pad) = &self.pad else {
             return Ok(());
         };
-        self.model.link_poses(&self.q, &mut self.poses)?;
-        self.model.jacobian(&self.q, pad.link, &mut self.jac)?;
-        let pose = self.poses[pad.link];
+        let pose = if exact {
+            let pose = self.model.link_pose(&self.q, pad.link)?;
+            self.model.jacobian(&self.q, pad.link, &mut self.jac)?;
+            self.q_ref.copy_from_slice(&self.q);
+            self.pad_ref = pose;
+            pose
+        } else {
+            let mut d = Vector6::zeros();
+            for c in 0..self.dof {
+                d += self.jac.column(c) * (self.q[c] - self.q_ref[c]);
+            }
+            let p0 = self.pad_ref;
+            let dp = d.fixed_rows::<3>(0).into_owned();
+            let dw = d.fixed_rows::<3>(3).into_owned();
+            Pose::from_parts(
+                nalgebra::Translation3::from(p0.translation.vector + dp),
+                nalgebra::UnitQuaternion::from_scaled_axis(dw) * p0.rotation,
+            )
+        };
         let mut twist = Vector6::zeros();
         for c in 0..self.dof {
             twist += self.jac.column(c) * self.qd[c];
@@ -393,15 +443,16 @@ impl<D: Dynamics> ArmPlant<D> {
         let n = self.surface.normal;
         let k = pad.stiffness / pad.points.len() as f64;
         let b = pad.damping / pad.points.len() as f64;
-        let origin = pose.translation.vector;
+        let rot = pose.rotation.to_rotation_matrix();
+        let depth0 = self.surface.depth(&Point3::from(pose.translation.vector));
+        let eps2 = pad.slip_velocity * pad.slip_velocity;
         let mut force = Vector3::zeros();
         let mut moment = Vector3::zeros();
         let mut fn_total = 0.0;
         let mut touching = 0;
         for p in &pad.points {
-            let r = pose.rotation * p;
-            let pw = Point3::from(origin + r);
-            let depth = self.surface.depth(&pw);
+            let r = rot * p;
+            let depth = depth0 - r.dot(&n);
             if depth <= 0.0 {
                 continue;
             }
@@ -410,9 +461,7 @@ impl<D: Dynamics> ArmPlant<D> {
             let vn = vp.dot(&n);
             let fn_i = (k * depth - b * vn).max(0.0);
             let vt = vp - n * vn;
-            let ft = vt
-                * (-pad.friction * fn_i
-                    / (vt.norm_squared() + pad.slip_velocity * pad.slip_velocity).sqrt());
+            let ft = vt * (-pad.friction * fn_i / (vt.norm_squared() + eps2).sqrt());
             let f = n * fn_i + ft;
             force += f;
             moment += r.cross(&f);
@@ -431,8 +480,9 @@ impl<D: Dynamics> ArmPlant<D> {
 
     /// One substep of length `h` with the (already clipped) command in `tau_cmd`.
     fn substep(&mut self, h: f64) -> Result<()> {
+        let refresh = self.substeps_since_refresh >= self.cfg.dynamics_every;
         // contact wrench at the current state (pose, velocity)
-        self.contact_forces()?;
+        self.contact_forces_at(refresh)?;
         let n = self.dof;
         let wrench = Vector6::new(
             self.contact.force.x,
@@ -442,13 +492,18 @@ impl<D: Dynamics> ArmPlant<D> {
             self.contact.moment.y,
             self.contact.moment.z,
         );
-        self.model.mass_matrix(&self.q, &mut self.mass)?;
-        self.model
-            .inverse_dynamics(&self.q, &self.qd, &self.zeros, &mut self.bias)?;
+        if refresh {
+            self.model.mass_matrix(&self.q, &mut self.mass)?;
+            self.model.bias_forces(&self.q, &self.qd, &mut self.bias)?;
+            for i in 0..n {
+                self.mass[(i, i)] += self.cfg.armature[i];
+            }
+            self.substeps_since_refresh = 0;
+        }
+        self.substeps_since_refresh += 1;
         let fr = &self.cfg.friction;
         let mut ke = 0.0;
         for i in 0..n {
-            self.mass[(i, i)] += self.cfg.armature[i];
             let mut s = 0.0;
             for j in 0..n {
                 s += self.mass[(i, j)] * self.qd[j];
@@ -464,10 +519,13 @@ impl<D: Dynamics> ArmPlant<D> {
             self.rhs[i] = self.tau_cmd[i] + tau_f + tau_c - self.bias[i];
         }
         self.kinetic = ke;
-        if !cholesky_in_place(&mut self.mass) {
-            return Err(Error::MassMatrix { t: self.t });
+        if refresh {
+            self.chol.copy_from(&self.mass);
+            if !cholesky_in_place(&mut self.chol) {
+                return Err(Error::MassMatrix { t: self.t });
+            }
         }
-        cholesky_solve(&self.mass, &mut self.rhs);
+        cholesky_solve(&self.chol, &mut self.rhs);
         for i in 0..n {
             self.qd[i] += self.rhs[i] * h;
             self.q[i] += self.qd[i] * h;
@@ -545,12 +603,8 @@ impl<D: Dynamics> Plant for ArmPlant<D> {
         for _ in 0..k {
             self.substep(h)?;
         }
-        // contact state and poses at the final state, for the sensor and the caller
-        if self.pad.is_some() {
-            self.contact_forces()?;
-        } else {
-            self.model.link_poses(&self.q, &mut self.poses)?;
-        }
+        // contact state at the final state, for the sensor and the caller
+        self.contact_forces()?;
         Ok(())
     }
 }

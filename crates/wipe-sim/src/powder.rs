@@ -47,7 +47,8 @@ impl Footprint {
             yaw: x.y.atan2(x.x),
         }
     }
-    fn contains(&self, p: &Point2<f64>) -> bool {
+    /// Whether the world point `p` lies in the footprint.
+    pub fn contains(&self, p: &Point2<f64>) -> bool {
         let d = p - self.centre;
         let (s, c) = self.yaw.sin_cos();
         let u = c * d.x + s * d.y;
@@ -142,30 +143,63 @@ impl PowderMap {
         Point2::new(self.centre.x + c * u - s * v, self.centre.y + s * u + c * v)
     }
 
-    /// Visits the cells whose centre lies in `fp`.
+    /// Visits the cells whose centre lies in `fp`, row by row (rows of constant `j` are
+    /// contiguous): for each row the cells inside form one interval of `i`, found in
+    /// closed form, so the cost is the number of cells touched, not of a bounding box.
     fn for_cells_in(&mut self, fp: &Footprint, mut f: impl FnMut(&mut Self, usize)) {
         let dx = self.size[0] / self.nx as f64;
         let dy = self.size[1] / self.ny as f64;
-        // the footprint's bounding circle, in region coordinates
-        let d = fp.centre - self.centre;
-        let (s, c) = self.yaw.sin_cos();
-        let u = c * d.x + s * d.y + 0.5 * self.size[0];
-        let v = -s * d.x + c * d.y + 0.5 * self.size[1];
+        let (sr, cr) = self.yaw.sin_cos();
+        let (sf, cf) = fp.yaw.sin_cos();
+        // cell (i, j) centre in world: o + i ex + j ey
+        let o = Point2::new(
+            self.centre.x + cr * (-0.5 * self.size[0] + 0.5 * dx)
+                - sr * (-0.5 * self.size[1] + 0.5 * dy),
+            self.centre.y
+                + sr * (-0.5 * self.size[0] + 0.5 * dx)
+                + cr * (-0.5 * self.size[1] + 0.5 * dy),
+        );
+        let ex = Vector2::new(cr * dx, sr * dx);
+        let ey = Vector2::new(-sr * dy, cr * dy);
+        // footprint coordinates (u, v) of a world point p: u = (p - c) . a, v = (p - c) . b
+        let a = Vector2::new(cf, sf);
+        let b = Vector2::new(-sf, cf);
+        let d0 = o - fp.centre;
+        let (u0, ui, uj) = (d0.dot(&a), ex.dot(&a), ey.dot(&a));
+        let (v0, vi, vj) = (d0.dot(&b), ex.dot(&b), ey.dot(&b));
+        // j range from the footprint's extent along ey
         let r = fp.radius();
-        let lo = |x: f64, step: f64| ((x - r) / step - 0.5).floor().max(0.0) as usize;
-        let hi = |x: f64, step: f64, n: usize| {
-            (((x + r) / step - 0.5).ceil().max(-1.0) as i64).min(n as i64 - 1)
-        };
-        let (i0, i1) = (lo(u, dx), hi(u, dx, self.nx));
-        let (j0, j1) = (lo(v, dy), hi(v, dy, self.ny));
-        if i1 < 0 || j1 < 0 {
+        let dc = fp.centre - self.centre;
+        let vc = -sr * dc.x + cr * dc.y + 0.5 * self.size[1];
+        let j_lo = ((vc - r) / dy - 0.5).floor().max(0.0) as usize;
+        let j_hi = (((vc + r) / dy - 0.5).ceil().min(self.ny as f64 - 1.0)).max(-1.0);
+        if j_hi < 0.0 {
             return;
         }
-        for i in i0..=(i1 as usize) {
-            for j in j0..=(j1 as usize) {
-                if fp.contains(&self.cell_centre(i, j)) {
-                    f(self, i * self.ny + j);
-                }
+        // the interval of i with |c0 + i ci| <= h, intersected with [lo, hi]
+        let clip = |c0: f64, ci: f64, h: f64, lo: f64, hi: f64| -> (f64, f64) {
+            if ci.abs() < 1e-15 {
+                return if c0.abs() <= h { (lo, hi) } else { (1.0, 0.0) };
+            }
+            let (t0, t1) = ((-h - c0) / ci, (h - c0) / ci);
+            let (t0, t1) = if t0 <= t1 { (t0, t1) } else { (t1, t0) };
+            (lo.max(t0), hi.min(t1))
+        };
+        let eps = 1e-12;
+        for j in j_lo..=(j_hi as usize) {
+            let jf = j as f64;
+            let (lo, hi) = clip(u0 + jf * uj, ui, fp.half.x + eps, 0.0, self.nx as f64 - 1.0);
+            let (lo, hi) = clip(v0 + jf * vj, vi, fp.half.y + eps, lo, hi);
+            if lo > hi {
+                continue;
+            }
+            let (i0, i1) = (lo.ceil() as usize, hi.floor());
+            if i1 < i0 as f64 {
+                continue;
+            }
+            let row = j * self.nx;
+            for i in i0..=(i1 as usize) {
+                f(self, row + i);
             }
         }
     }
@@ -228,11 +262,11 @@ impl PowderMap {
     }
     /// Whether cell `(i, j)` was wiped.
     pub fn is_wiped(&self, i: usize, j: usize) -> bool {
-        self.wiped[i * self.ny + j]
+        self.wiped[j * self.nx + i]
     }
     /// Remaining dirt of cell `(i, j)` in `[0, 1]`.
     pub fn dirt(&self, i: usize, j: usize) -> f64 {
-        self.dirt[i * self.ny + j]
+        self.dirt[j * self.nx + i]
     }
 }
 
@@ -277,6 +311,39 @@ mod tests {
         one_pass(&mut light, 1.5);
         assert_eq!(light.coverage_pct(), 0.0);
         assert!(light.removal_pct() > 10.0);
+    }
+
+    #[test]
+    fn the_row_scan_visits_exactly_the_cells_inside() {
+        let pre = Preston { k: 1.0 };
+        for (k, yaw_map) in [0.0, 0.4, -1.2].into_iter().enumerate() {
+            for m in 0..12 {
+                let mut map =
+                    PowderMap::new(Point2::new(0.1, -0.05), [0.12, 0.3], yaw_map, 0.003, pre)
+                        .unwrap();
+                let x = m as f64;
+                let fp = Footprint {
+                    centre: Point2::new(
+                        0.1 + 0.05 * (x * 1.7).sin(),
+                        -0.05 + 0.16 * (x * 0.9 + k as f64).cos(),
+                    ),
+                    half: Vector2::new(0.01 + 0.005 * x, 0.03),
+                    yaw: 0.37 * x - 1.0,
+                };
+                map.block(&fp);
+                let (nx, ny) = map.shape();
+                for i in 0..nx {
+                    for j in 0..ny {
+                        let inside = fp.contains(&map.cell_centre(i, j));
+                        assert_eq!(
+                            map.blocked[j * nx + i],
+                            inside,
+                            "cell {i} {j}, case {k} {m}"
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]
