@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 mod kin;
 mod train_svm;
+mod wipe_strip;
 
 /// The clear-and-wipe project's commands.
 #[derive(Parser)]
@@ -22,6 +23,8 @@ enum Command {
     Kin(kin::Args),
     /// Label reachability data by planning, train the per-robot SVMs, print Table 1.
     TrainSvm(train_svm::Args),
+    /// Simulate the Indy7 wiping one strip under NRIC force control; figures as JSON, force plot as SVG.
+    WipeStrip(wipe_strip::Args),
 }
 
 /// The repository root (the parent of this crate's folder).
@@ -35,5 +38,6 @@ fn main() -> Result<()> {
     match cli.command {
         Command::Kin(args) => kin::run(args),
         Command::TrainSvm(args) => train_svm::run(args),
+        Command::WipeStrip(args) => wipe_strip::run(args),
     }
 }
