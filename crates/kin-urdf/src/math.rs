@@ -29,7 +29,9 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     if x.is_nan() || x.abs() > 1e5 {
         return x.sin_cos();
     }
-    let k = (x * FRAC_2_PI).round();
+    // Round to nearest by truncation (f64::round is a libm call on baseline x86-64).
+    let ki = (x * FRAC_2_PI + 0.5f64.copysign(x)) as i64;
+    let k = ki as f64;
     let r = (x - k * PIO2_1) - k * PIO2_1T;
     let z = r * r;
     let s = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
@@ -37,7 +39,7 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     let w = 1.0 - hz;
     let c =
         w + (((1.0 - w) - hz) + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6))))));
-    match (k as i64) & 3 {
+    match ki & 3 {
         0 => (s, c),
         1 => (c, -s),
         2 => (-s, -c),
