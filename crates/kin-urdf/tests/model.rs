@@ -340,3 +340,36 @@ fn indy7_has_the_wiper_frame() {
     let d = (p.translation.vector - t.translation.vector).norm();
     assert!(d > 0.02 && d < 0.4, "pad {d} m from the flange");
 }
+
+#[test]
+fn the_model_is_send_sync_clone() {
+    fn assert_traits<T: Send + Sync + Clone + Kinematics + Dynamics>() {}
+    assert_traits::<RobotModel>();
+    fn assert_ik<T: Send + Sync + tamp_core::InverseKinematics>() {}
+    assert_ik::<kin_urdf::IkSolver>();
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+    /// For any configuration of the test arm: the chain-only pose equals the all-links
+    /// pose, the Jacobian matches finite differences, and forward dynamics inverts RNEA.
+    #[test]
+    fn kinematics_and_dynamics_agree_everywhere(
+        q in proptest::collection::vec(-3.1f64..3.1, 6),
+        qd in proptest::collection::vec(-2.0f64..2.0, 6),
+        tool in 1usize..9,
+    ) {
+        let m = common::wiper_arm();
+        let mut poses = vec![Pose::identity(); m.num_links()];
+        m.link_poses(&q, &mut poses).expect("fk");
+        let p = m.frame_pose(&q, tool).expect("pose");
+        proptest::prop_assert!((p.translation.vector - poses[tool].translation.vector).norm() < 1e-14);
+        let r = check_jacobian_fd(&m, &q, tool, 1e-6).expect("fd");
+        proptest::prop_assert!(r.max_error() < 1e-6);
+        let mut tau = DVector::zeros(6);
+        m.inverse_dynamics(&q, &qd, &qd, &mut tau).expect("rnea");
+        let mut qdd = DVector::zeros(6);
+        m.forward_dynamics(&q, &qd, tau.as_slice(), &mut qdd).expect("fd");
+        proptest::prop_assert!((qdd - DVector::from_column_slice(&qd)).amax() < 1e-8);
+    }
+}
