@@ -121,7 +121,7 @@ impl<K: Kinematics + Clone + 'static> IkSolver<K> {
                 max: f64::INFINITY,
             });
         }
-        let (lower, upper) = model
+        let (lower, upper): (Vec<f64>, Vec<f64>) = model
             .joint_limits()
             .iter()
             .map(|l| {
@@ -138,6 +138,14 @@ impl<K: Kinematics + Clone + 'static> IkSolver<K> {
                 (lo, hi)
             })
             .unzip();
+        for (i, (lo, hi)) in lower.iter().zip(&upper).enumerate() {
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                return Err(crate::Error::InvalidLimits {
+                    joint: model.joint_names().get(i).cloned().unwrap_or_default(),
+                    reason: format!("IK needs lower <= upper, got [{lo}, {hi}]"),
+                });
+            }
+        }
         Ok(Self {
             model,
             tool: tool_index,

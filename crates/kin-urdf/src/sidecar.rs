@@ -177,7 +177,12 @@ impl Extras {
             .joint_names()
             .iter()
             .zip(model.joint_limits())
-            .map(|(n, l)| self.home.get(n).copied().unwrap_or_else(|| l.clamp(0.0)))
+            .map(|(n, l)| {
+                self.home
+                    .get(n)
+                    .copied()
+                    .unwrap_or_else(|| 0.0f64.max(l.lower).min(l.upper))
+            })
             .collect()
     }
 

@@ -161,3 +161,46 @@ fn the_generic_path_solves_too() {
     assert!(sol.position_error <= 1e-5);
     let _ = Vector3::<f64>::zeros();
 }
+
+#[test]
+fn unusable_limits_are_rejected_not_panicked_on() {
+    #[derive(Clone)]
+    struct BadLimits(RobotModel, Vec<tamp_core::JointLimits>);
+    impl Kinematics for BadLimits {
+        fn dof(&self) -> usize {
+            self.0.dof()
+        }
+        fn joint_names(&self) -> &[String] {
+            self.0.joint_names()
+        }
+        fn joint_limits(&self) -> &[tamp_core::JointLimits] {
+            &self.1
+        }
+        fn link_names(&self) -> &[String] {
+            self.0.link_names()
+        }
+        fn link_poses(&self, q: &[f64], poses: &mut [tamp_core::Pose]) -> tamp_core::Result<()> {
+            self.0.link_poses(q, poses)
+        }
+        fn jacobian(
+            &self,
+            q: &[f64],
+            link: usize,
+            jac: &mut nalgebra::Matrix6xX<f64>,
+        ) -> tamp_core::Result<()> {
+            self.0.jacobian(q, link, jac)
+        }
+    }
+    let m = common::wiper_arm();
+    let mut limits = m.joint_limits().to_vec();
+    limits[2] = tamp_core::JointLimits::new(1.0, -1.0);
+    let r = IkSolver::new(
+        BadLimits(m.clone(), limits.clone()),
+        "wiper_pad",
+        IkConfig::default(),
+    );
+    assert!(matches!(r, Err(kin_urdf::Error::InvalidLimits { .. })));
+    limits[2] = tamp_core::JointLimits::new(f64::NAN, 1.0);
+    let r = IkSolver::new(BadLimits(m, limits), "wiper_pad", IkConfig::default());
+    assert!(matches!(r, Err(kin_urdf::Error::InvalidLimits { .. })));
+}
