@@ -125,12 +125,12 @@ impl<K: Kinematics + Clone + 'static> IkSolver<K> {
             .joint_limits()
             .iter()
             .map(|l| {
-                let lo = if l.lower.is_finite() {
+                let lo = if !l.lower.is_infinite() {
                     l.lower
                 } else {
                     -std::f64::consts::PI
                 };
-                let hi = if l.upper.is_finite() {
+                let hi = if !l.upper.is_infinite() {
                     l.upper
                 } else {
                     std::f64::consts::PI
