@@ -5,6 +5,7 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
+mod bench_mbm;
 mod kin;
 mod train_svm;
 mod wipe_strip;
@@ -21,6 +22,8 @@ struct Cli {
 enum Command {
     /// Inspect a robot model: pose, Jacobian and dynamics of one frame as JSON.
     Kin(kin::Args),
+    /// Plan MotionBenchMaker problems with RRT-Connect: per-scene solve rate and timings.
+    BenchMbm(bench_mbm::Args),
     /// Label reachability data by planning, train the per-robot SVMs, print Table 1.
     TrainSvm(train_svm::Args),
     /// Simulate the Indy7 wiping one strip under NRIC force control; figures as JSON, force plot as SVG.
@@ -37,6 +40,7 @@ fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Kin(args) => kin::run(args),
+        Command::BenchMbm(args) => bench_mbm::run(args),
         Command::TrainSvm(args) => train_svm::run(args),
         Command::WipeStrip(args) => wipe_strip::run(args),
     }

@@ -1,0 +1,455 @@
+//! `cargo xtask bench-mbm`: RRT-Connect on MotionBenchMaker problems.
+//!
+//! Each problem's world is built from its boxes, cylinders and spheres (geom-gjk), with
+//! the project's Panda (`assets/robots/panda/panda.urdf`, fingers fixed open at 0.065 m
+//! each as the benchmark's README says: the URDF's 0.04 m finger travel is widened for
+//! this purpose only). Problems marked `valid: false` are skipped; of the rest, those
+//! whose start or every goal collides in our model are counted and skipped. Every path
+//! (raw and simplified) is re-checked independently: states interpolated ten times finer
+//! than the validator's resolution, each checked with the exact (parry) query.
+
+use anyhow::{Context, Result, bail};
+use geom_gjk::{ArmChecker, CheckerOptions, CollisionWorld, RobotCollider};
+use indicatif::{ProgressBar, ProgressStyle};
+use kin_urdf::RobotModel;
+use motion_rrt::{RrtConnect, RrtConnectConfig, SimplifyConfig, path_length, simplify};
+use nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tamp_core::planning::BoxSampler;
+use tamp_core::{
+    Kinematics, MotionCheck, MotionPlanner, MotionValidator, Pose, Problem, Shape, StateValidator,
+    Termination,
+};
+
+/// Arguments of `bench-mbm`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// MotionBenchMaker problem files (JSON, see shared/bench/mbm/README.md).
+    #[arg(required = true)]
+    pub problems: Vec<PathBuf>,
+    /// Write the per-scene figures here as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Seed of the planner's RNG (each problem gets seed + index).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// RRT-Connect range (rad).
+    #[arg(long, default_value_t = 1.0)]
+    pub range: f64,
+    /// Planning timeout per problem (ms).
+    #[arg(long, default_value_t = 1000)]
+    pub timeout_ms: u64,
+    /// Runs per problem (the median run time is kept; the path is the first run's).
+    #[arg(long, default_value_t = 1)]
+    pub repeats: usize,
+    /// Segment resolution of the planning validator: the most any robot point moves
+    /// between two checked states (m). The fine re-check uses a tenth of it.
+    #[arg(long, default_value_t = 0.02)]
+    pub resolution: f64,
+    /// Only the first N problems of each file.
+    #[arg(long)]
+    pub limit: Option<usize>,
+    /// Skip the independent fine re-check of the paths.
+    #[arg(long)]
+    pub no_fine_check: bool,
+}
+
+/// Finger opening of the benchmark's Panda (m from the hand centre, each finger).
+const FINGER_OPENING: f64 = 0.065;
+
+#[derive(Deserialize)]
+struct ProblemFile {
+    joints: Vec<String>,
+    scene: String,
+    problems: Vec<MbmProblem>,
+}
+
+#[derive(Deserialize)]
+struct MbmProblem {
+    #[serde(default)]
+    index: usize,
+    valid: bool,
+    start: Vec<f64>,
+    goals: Vec<Vec<f64>>,
+    #[serde(rename = "box", default)]
+    boxes: Vec<MbmBox>,
+    #[serde(rename = "cylinder", default)]
+    cylinders: Vec<MbmCylinder>,
+    #[serde(rename = "sphere", default)]
+    spheres: Vec<MbmSphere>,
+}
+
+#[derive(Deserialize)]
+struct MbmBox {
+    half_extents: [f64; 3],
+    position: [f64; 3],
+    orientation_quat_xyzw: [f64; 4],
+}
+
+#[derive(Deserialize)]
+struct MbmCylinder {
+    radius: f64,
+    length: f64,
+    position: [f64; 3],
+    orientation_quat_xyzw: [f64; 4],
+}
+
+#[derive(Deserialize)]
+struct MbmSphere {
+    radius: f64,
+    position: [f64; 3],
+}
+
+/// Per-scene figures (the JSON schema of the issue).
+#[derive(Serialize, Debug, Clone)]
+struct SceneReport {
+    scene: String,
+    problems: usize,
+    valid: usize,
+    solved: usize,
+    plan_us_median: f64,
+    plan_us_p95: f64,
+    simplify_us_median: f64,
+    path_len_median: f64,
+    /// Segments found in collision by the independent fine check (must be 0).
+    fine_check_failures: usize,
+    /// Problems marked invalid in the file.
+    marked_invalid: usize,
+}
+
+#[derive(Serialize)]
+struct Report {
+    scenes: Vec<SceneReport>,
+}
+
+fn pose(p: [f64; 3], q: [f64; 4]) -> Pose {
+    let rot = UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[0], q[1], q[2]));
+    Pose::from_parts(Translation3::new(p[0], p[1], p[2]), rot)
+}
+
+/// The Panda with its fingers fixed at [`FINGER_OPENING`], as a collision model.
+fn panda(root: &Path) -> Result<(Arc<RobotCollider>, Vec<String>)> {
+    let urdf = root.join("assets/robots/panda/panda.urdf");
+    let loaded = RobotModel::load(&urdf).with_context(|| format!("loading {}", urdf.display()))?;
+    // Widen the finger travel so that the benchmark's opening is within limits.
+    let text = std::fs::read_to_string(&urdf)?;
+    let widened = text.replace(
+        r#"<limit lower="0" upper="0.04""#,
+        &format!(r#"<limit lower="0" upper="{FINGER_OPENING}""#),
+    );
+    if widened == text {
+        bail!("finger limits not found in {}", urdf.display());
+    }
+    let model = RobotModel::from_urdf_str(&widened)?.with_locked_joints(&[
+        ("panda_finger_joint1", FINGER_OPENING),
+        ("panda_finger_joint2", FINGER_OPENING),
+    ])?;
+    let mut geometry = model.geometry();
+    geometry.allowed = loaded.geometry.allowed.clone();
+    let names = model.joint_names().to_vec();
+    let collider = RobotCollider::from_kinematics(model, &geometry)?;
+    Ok((Arc::new(collider), names))
+}
+
+fn world_for(
+    p: &MbmProblem,
+    robot: &Arc<RobotCollider>,
+) -> Result<(CollisionWorld, geom_gjk::RobotId)> {
+    let mut w = CollisionWorld::new();
+    for (i, b) in p.boxes.iter().enumerate() {
+        let shape = Shape::Box {
+            half_extents: Vector3::from(b.half_extents),
+        };
+        w.add_static(
+            &format!("box{i}"),
+            &shape,
+            pose(b.position, b.orientation_quat_xyzw),
+        )?;
+    }
+    for (i, c) in p.cylinders.iter().enumerate() {
+        let shape = Shape::Cylinder {
+            half_length: 0.5 * c.length,
+            radius: c.radius,
+        };
+        w.add_static(
+            &format!("cyl{i}"),
+            &shape,
+            pose(c.position, c.orientation_quat_xyzw),
+        )?;
+    }
+    for (i, s) in p.spheres.iter().enumerate() {
+        let shape = Shape::Sphere { radius: s.radius };
+        w.add_static(
+            &format!("sph{i}"),
+            &shape,
+            pose(s.position, [0.0, 0.0, 0.0, 1.0]),
+        )?;
+    }
+    let id = w.add_robot("panda", Arc::clone(robot), Pose::identity(), &p.start)?;
+    Ok((w, id))
+}
+
+/// The checker's states in a different order: a segment's `motion_steps` states
+/// (the same resolution guarantee as `ArmChecker::check_motion`) visited end points
+/// first, then by bisection (van der Corput order), so that a blocked segment is
+/// usually found blocked after a few states instead of after every state up to the
+/// obstacle.
+struct Bisecting<'a> {
+    checker: &'a ArmChecker,
+}
+
+impl StateValidator for Bisecting<'_> {
+    fn dof(&self) -> usize {
+        self.checker.dof()
+    }
+    fn is_valid(&self, q: &[f64]) -> bool {
+        self.checker.is_valid(q)
+    }
+}
+
+impl MotionValidator for Bisecting<'_> {
+    fn check_motion(&self, a: &[f64], b: &[f64]) -> MotionCheck {
+        let n = a.len();
+        if n != self.checker.dof() || b.len() != n {
+            return MotionCheck::Invalid { last_valid: 0.0 };
+        }
+        if !self.checker.is_valid(b) {
+            return MotionCheck::Invalid { last_valid: 0.0 };
+        }
+        if !self.checker.is_valid(a) {
+            return MotionCheck::Invalid { last_valid: 0.0 };
+        }
+        let steps = self.checker.motion_steps(a, b);
+        let mut q = [0.0f64; 16];
+        let q = &mut q[..n.min(16)];
+        if n > 16 {
+            return self.checker.check_motion(a, b);
+        }
+        // Interior states i = 1 .. steps-1 in bit-reversed order of a power of two.
+        let bits = usize::BITS - steps.leading_zeros();
+        let span = 1usize << bits;
+        for k in 0..span {
+            let i = k.reverse_bits() >> (usize::BITS - bits);
+            if i == 0 || i >= steps {
+                continue;
+            }
+            let t = i as f64 / steps as f64;
+            for j in 0..n {
+                q[j] = a[j] + t * (b[j] - a[j]);
+            }
+            if !self.checker.is_valid(q) {
+                // No prefix is known valid in this order.
+                return MotionCheck::Invalid { last_valid: 0.0 };
+            }
+        }
+        MotionCheck::Valid
+    }
+}
+
+/// Independent re-check: each segment interpolated at a tenth of the validator's
+/// resolution (by the same reach bound), every state checked exactly. Returns the
+/// number of segments with a colliding state.
+fn fine_check(path: &[Vec<f64>], checker: &ArmChecker) -> Result<usize> {
+    let reach = checker.joint_reach();
+    let res = checker.options().resolution / 10.0;
+    let limits = checker.robot().kinematics().joint_limits().to_vec();
+    let mut bad = 0;
+    let mut q = vec![0.0; reach.len()];
+    for w in path.windows(2) {
+        let travel: f64 = w[0]
+            .iter()
+            .zip(&w[1])
+            .zip(reach)
+            .map(|((a, b), r)| (b - a).abs() * r)
+            .sum();
+        let n = ((travel / res).ceil() as usize).max(1);
+        for i in 0..=n {
+            let t = i as f64 / n as f64;
+            for k in 0..q.len() {
+                q[k] = w[0][k] + t * (w[1][k] - w[0][k]);
+            }
+            let within = q.iter().zip(&limits).all(|(x, l)| l.contains(*x));
+            if !within || checker.collides(&q)? {
+                bad += 1;
+                break;
+            }
+        }
+    }
+    Ok(bad)
+}
+
+fn quantile(v: &mut [f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let i = ((v.len() - 1) as f64 * p).round() as usize;
+    v[i]
+}
+
+fn bench_file(
+    path: &Path,
+    args: &Args,
+    robot: &Arc<RobotCollider>,
+    joint_names: &[String],
+) -> Result<SceneReport> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let file: ProblemFile =
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    if file.joints != joint_names {
+        bail!(
+            "{}: joints {:?} differ from the model's {:?}",
+            path.display(),
+            file.joints,
+            joint_names
+        );
+    }
+    let limits = robot.kinematics().joint_limits().to_vec();
+    let cfg = RrtConnectConfig {
+        range: args.range,
+        ..Default::default()
+    };
+    let mut planner = RrtConnect::new(BoxSampler::new(limits), cfg)?;
+    let simplify_cfg = SimplifyConfig::default();
+    let bar = ProgressBar::new(file.problems.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len}")?.progress_chars("=> "),
+    );
+    bar.set_message(file.scene.clone());
+    let (mut plan_us, mut simp_us, mut lens) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut valid, mut solved, mut marked_invalid, mut fine_fail) = (0, 0, 0, 0);
+    let take = args.limit.unwrap_or(usize::MAX);
+    let mut fine_us = 0.0;
+    for (k, p) in file.problems.iter().enumerate().take(take) {
+        bar.inc(1);
+        if !p.valid {
+            marked_invalid += 1;
+            continue;
+        }
+        let (world, id) = world_for(p, robot)?;
+        let options = CheckerOptions::default().with_resolution(args.resolution);
+        let checker = ArmChecker::new(&world, id, options)?;
+        let planning = Bisecting { checker: &checker };
+        if !checker.is_valid(&p.start) || !p.goals.iter().any(|g| checker.is_valid(g)) {
+            continue;
+        }
+        valid += 1;
+        let problem = Problem {
+            start: p.start.clone(),
+            goals: p.goals.clone(),
+        };
+        let seed = args.seed.wrapping_add(if p.index > 0 {
+            p.index as u64
+        } else {
+            k as u64
+        });
+        let mut times = Vec::new();
+        let mut first = None;
+        for _ in 0..args.repeats.max(1) {
+            let mut rng = Pcg64::seed_from_u64(seed);
+            planner.clear();
+            let term = Termination::timeout(Duration::from_millis(args.timeout_ms));
+            let t0 = Instant::now();
+            let r = planner.solve(&problem, &planning, &term, &mut rng);
+            times.push(t0.elapsed().as_secs_f64() * 1e6);
+            if first.is_none() {
+                first = Some((r, rng));
+            }
+        }
+        let Some((r, mut rng)) = first else { continue };
+        let Ok(sol) = r else { continue };
+        solved += 1;
+        plan_us.push(quantile(&mut times, 0.5));
+        let t0 = Instant::now();
+        let (short, _) = simplify(&sol.path, &planning, &simplify_cfg, &mut rng)?;
+        simp_us.push(t0.elapsed().as_secs_f64() * 1e6);
+        lens.push(path_length(&short));
+        if !args.no_fine_check {
+            let t0 = Instant::now();
+            fine_fail += fine_check(&sol.path, &checker)? + fine_check(&short, &checker)?;
+            fine_us += t0.elapsed().as_secs_f64() * 1e6;
+        }
+        if std::env::var_os("BENCH_MBM_DEBUG").is_some() {
+            eprintln!(
+                "{} #{}: {:.1} us, {} iterations, {} waypoints, fine check so far {:.0} ms",
+                file.scene,
+                p.index,
+                plan_us[plan_us.len() - 1],
+                sol.stats.iterations,
+                sol.path.len(),
+                fine_us / 1e3
+            );
+        }
+    }
+    bar.finish_and_clear();
+    Ok(SceneReport {
+        scene: file.scene,
+        problems: file.problems.len(),
+        valid,
+        solved,
+        plan_us_median: quantile(&mut plan_us.clone(), 0.5),
+        plan_us_p95: quantile(&mut plan_us, 0.95),
+        simplify_us_median: quantile(&mut simp_us, 0.5),
+        path_len_median: quantile(&mut lens, 0.5),
+        fine_check_failures: fine_fail,
+        marked_invalid,
+    })
+}
+
+/// Runs the benchmark.
+pub fn run(args: Args) -> Result<()> {
+    let (robot, names) = panda(&crate::repo_root())?;
+    let mut scenes = Vec::new();
+    for f in &args.problems {
+        scenes.push(bench_file(f, &args, &robot, &names)?);
+    }
+    println!(
+        "{:<18} {:>8} {:>6} {:>7} {:>12} {:>11} {:>13} {:>9} {:>6}",
+        "scene",
+        "problems",
+        "valid",
+        "solved",
+        "plan med us",
+        "plan p95 us",
+        "simplify us",
+        "path len",
+        "fine!"
+    );
+    for s in &scenes {
+        println!(
+            "{:<18} {:>8} {:>6} {:>7} {:>12.1} {:>11.1} {:>13.1} {:>9.3} {:>6}",
+            s.scene,
+            s.problems,
+            s.valid,
+            s.solved,
+            s.plan_us_median,
+            s.plan_us_p95,
+            s.simplify_us_median,
+            s.path_len_median,
+            s.fine_check_failures
+        );
+    }
+    if let Some(out) = &args.json {
+        std::fs::write(
+            out,
+            serde_json::to_string_pretty(&Report {
+                scenes: scenes.clone(),
+            })?,
+        )
+        .with_context(|| format!("writing {}", out.display()))?;
+    }
+    if let Some(s) = scenes.iter().find(|s| s.fine_check_failures > 0) {
+        bail!(
+            "{}: {} path segments failed the fine re-check",
+            s.scene,
+            s.fine_check_failures
+        );
+    }
+    Ok(())
+}
