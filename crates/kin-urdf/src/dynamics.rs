@@ -91,7 +91,16 @@ impl RobotModel {
                 pos[k] = b.t0 + b.dir * x;
             } else {
                 let (s, c) = crate::math::sin_cos(x);
-                rot[k] = b.r0 + b.b1 * s + b.b2 * (1.0 - c);
+                rot[k] = if b.z_axis {
+                    let (c0, c1) = (b.r0.column(0), b.r0.column(1));
+                    Matrix3::from_columns(&[
+                        c0 * c + c1 * s,
+                        c1 * c - c0 * s,
+                        b.r0.column(2).into(),
+                    ])
+                } else {
+                    b.r0 + b.b1 * s + b.b2 * (1.0 - c)
+                };
                 pos[k] = b.t0;
             }
         }

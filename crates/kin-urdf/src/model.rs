@@ -75,6 +75,8 @@ pub(crate) struct Body {
     /// Joint axis in the body frame.
     pub axis: Vector3<f64>,
     pub prismatic: bool,
+    /// The axis is exactly +z: `R(q) = r0 Rz(q)` by columns (the common case).
+    pub z_axis: bool,
     pub inertia: SpatialInertia,
 }
 
@@ -196,6 +198,7 @@ impl RobotModel {
             dir: Vector3::zeros(),
             axis: Vector3::z(),
             prismatic: false,
+            z_axis: false,
             inertia: SpatialInertia::zero(),
         }];
         for (i, j) in desc.joints.iter().enumerate().skip(1) {
@@ -215,6 +218,7 @@ impl RobotModel {
                     dir: r0 * j.axis,
                     axis: j.axis,
                     prismatic: j.kind == JointKind::Prismatic,
+                    z_axis: j.axis == Vector3::z(),
                     inertia: SpatialInertia::zero(),
                 });
             } else {
