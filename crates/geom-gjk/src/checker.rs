@@ -36,7 +36,7 @@
 //! joints): between two consecutive checked states no point of the robot or of a
 //! carried object moves more than `resolution` (default 5 mm) in the base frame.
 
-use crate::collider::{Collider, FAST_PATH_EPSILON, exact_within, proven_separated};
+use crate::collider::{Collider, FAST_PATH_EPSILON, PlacedCore, cores_separated, exact_within};
 use crate::robot::RobotCollider;
 use crate::world::{CollisionWorld, ObjectId, ObjectKind, RobotId};
 use crate::{Error, Result};
@@ -117,21 +117,49 @@ struct Part {
     origin: Pose,
     collider: Arc<Collider>,
     source: PartSource,
+    /// The core in the link frame.
+    lcore: PlacedCore,
+}
+
+impl Part {
+    fn new(link: usize, origin: Pose, collider: Arc<Collider>, source: PartSource) -> Self {
+        Self {
+            lcore: PlacedCore::new(&collider, &origin),
+            link,
+            origin,
+            collider,
+            source,
+        }
+    }
 }
 
 #[derive(Debug, Clone)]
 struct EnvItem {
     collider: Arc<Collider>,
     pose: Pose,
+    core: PlacedCore,
     source: EnvSource,
 }
 
 #[derive(Default)]
 struct Scratch {
     poses: Vec<Pose>,
+    mats: Vec<nalgebra::Matrix3<f64>>,
     world: Vec<Pose>,
+    cores: Vec<Option<PlacedCore>>,
+    // bounding spheres of the moving parts, struct of arrays
+    px: Vec<f64>,
+    py: Vec<f64>,
+    pz: Vec<f64>,
+    pr: Vec<f64>,
     flags: Vec<u8>,
     q: Vec<f64>,
+}
+
+#[inline]
+fn core_of(s: &mut Scratch, i: usize, part: &Part) -> PlacedCore {
+    let (m, t) = (&s.mats[part.link], &s.poses[part.link].translation.vector);
+    *s.cores[i].get_or_insert_with(|| part.lcore.transformed(m, t))
 }
 
 thread_local! {
@@ -154,13 +182,15 @@ pub struct ArmChecker {
     parts: Vec<Part>,
     /// Parts that move with some joint: checked against the environment.
     moving: Vec<u32>,
+    /// Per part: whether it moves.
+    moving_mask: Vec<bool>,
+    /// Links that carry parts.
+    part_links: Vec<usize>,
     self_pairs: Vec<(u32, u32)>,
     env: Vec<EnvItem>,
-    // struct-of-arrays bounding spheres of the environment (radius includes padding)
-    ex: Vec<f64>,
-    ey: Vec<f64>,
-    ez: Vec<f64>,
-    er: Vec<f64>,
+    /// Runs of environment items with one bounding sphere (another robot's parts):
+    /// `(start, end, centre, radius)`.
+    groups: Vec<(usize, usize, nalgebra::Vector3<f64>, f64)>,
     blocked: Option<CollisionPair>,
     reach: Vec<f64>,
     options: CheckerOptions,
@@ -207,11 +237,13 @@ impl ArmChecker {
             .parts()
             .iter()
             .enumerate()
-            .map(|(i, p)| Part {
-                link: p.link,
-                origin: p.origin,
-                collider: Arc::clone(&p.collider),
-                source: PartSource::Link(i),
+            .map(|(i, p)| {
+                Part::new(
+                    p.link,
+                    p.origin,
+                    Arc::clone(&p.collider),
+                    PartSource::Link(i),
+                )
             })
             .collect();
         let mut self_pairs = model.self_pairs().to_vec();
@@ -222,12 +254,12 @@ impl ArmChecker {
             match &o.attached {
                 Some(a) if a.robot == robot => {
                     let k = parts.len();
-                    parts.push(Part {
-                        link: a.link,
-                        origin: a.grasp,
-                        collider: Arc::clone(&o.collider),
-                        source: PartSource::Object(id),
-                    });
+                    parts.push(Part::new(
+                        a.link,
+                        a.grasp,
+                        Arc::clone(&o.collider),
+                        PartSource::Object(id),
+                    ));
                     // against the arm's links: not its own body, not its touch links
                     for (j, p) in parts.iter().enumerate().take(n_robot) {
                         if !model.rigidly_attached(p.link, a.link)
@@ -243,11 +275,15 @@ impl ArmChecker {
                         }
                     }
                 }
-                _ => env.push(EnvItem {
-                    collider: Arc::clone(&o.collider),
-                    pose: to_base * world.pose_of(o),
-                    source: EnvSource::Object(id),
-                }),
+                _ => {
+                    let pose = to_base * world.pose_of(o);
+                    env.push(EnvItem {
+                        core: PlacedCore::new(&o.collider, &pose),
+                        collider: Arc::clone(&o.collider),
+                        pose,
+                        source: EnvSource::Object(id),
+                    })
+                }
             }
         }
         for (ri, r) in world.robots.iter().enumerate() {
@@ -255,9 +291,11 @@ impl ArmChecker {
                 continue;
             }
             for (pi, p) in r.model.parts().iter().enumerate() {
+                let pose = to_base * r.link_world[p.link] * p.origin;
                 env.push(EnvItem {
+                    core: PlacedCore::new(&p.collider, &pose),
                     collider: Arc::clone(&p.collider),
-                    pose: to_base * r.link_world[p.link] * p.origin,
+                    pose,
                     source: EnvSource::Robot(RobotId(ri as u32), pi),
                 });
             }
@@ -305,24 +343,47 @@ impl ArmChecker {
                     .fold(0.0, f64::max)
             })
             .collect();
-        let ex = env.iter().map(|e| e.pose.translation.x).collect();
-        let ey = env.iter().map(|e| e.pose.translation.y).collect();
-        let ez = env.iter().map(|e| e.pose.translation.z).collect();
-        let er = env
-            .iter()
-            .map(|e| e.collider.bounding_radius() + pad + FAST_PATH_EPSILON)
+        let mut groups = Vec::new();
+        let mut i = 0;
+        while i < env.len() {
+            let mut j = i + 1;
+            if let EnvSource::Robot(r, _) = env[i].source {
+                while j < env.len() && matches!(env[j].source, EnvSource::Robot(r2, _) if r2 == r) {
+                    j += 1;
+                }
+            }
+            let (mut lo, mut hi) = (
+                env[i].pose.translation.vector,
+                env[i].pose.translation.vector,
+            );
+            for e in &env[i..j] {
+                lo = lo.inf(&e.pose.translation.vector);
+                hi = hi.sup(&e.pose.translation.vector);
+            }
+            let c = (lo + hi) / 2.0;
+            let r = env[i..j]
+                .iter()
+                .map(|e| (e.pose.translation.vector - c).norm() + e.collider.bounding_radius())
+                .fold(0.0, f64::max);
+            groups.push((i, j, c, r));
+            i = j;
+        }
+        let moving_mask = (0..parts.len())
+            .map(|i| moving.contains(&(i as u32)))
             .collect();
+        let mut part_links: Vec<usize> = parts.iter().map(|p| p.link).collect();
+        part_links.sort_unstable();
+        part_links.dedup();
         Ok(Self {
+            moving_mask,
+            part_links,
             kin,
+            groups,
             robot: model,
             parts,
             moving,
             self_pairs,
             env,
-            ex,
-            ey,
-            ez,
-            er,
             blocked,
             reach,
             options,
@@ -389,56 +450,118 @@ impl ArmChecker {
         if let Some(b) = self.blocked {
             return Ok(Some(b));
         }
-        self.fk(q, s)?;
+        let nl = self.kin.num_links();
+        if s.poses.len() != nl {
+            s.poses.resize(nl, Pose::identity());
+            s.mats.resize(nl, nalgebra::Matrix3::identity());
+        }
+        self.kin.link_poses(q, &mut s.poses)?;
+        for &l in &self.part_links {
+            s.mats[l] = s.poses[l].rotation.to_rotation_matrix().into_inner();
+        }
         let pad = self.options.padding;
-        let ne = self.env.len();
-        s.flags.resize(ne, 0);
-        for &pi in &self.moving {
-            let pi = pi as usize;
-            let part = &self.parts[pi];
-            let c = s.world[pi].translation.vector;
-            let r = part.collider.bounding_radius();
-            // broad phase, struct of arrays: vectorises
-            for ((((f, x), y), z), er) in s
-                .flags
-                .iter_mut()
-                .zip(&self.ex)
-                .zip(&self.ey)
-                .zip(&self.ez)
-                .zip(&self.er)
-            {
-                let dx = x - c.x;
-                let dy = y - c.y;
-                let dz = z - c.z;
-                let rr = r + er;
-                *f = u8::from(dx * dx + dy * dy + dz * dz <= rr * rr);
+        let reach = pad + FAST_PATH_EPSILON;
+        let np = self.parts.len();
+        s.cores.clear();
+        s.cores.resize(np, None);
+        s.px.clear();
+        s.py.clear();
+        s.pz.clear();
+        s.pr.clear();
+        for p in &self.parts {
+            let c =
+                s.mats[p.link] * p.origin.translation.vector + s.poses[p.link].translation.vector;
+            s.px.push(c.x);
+            s.py.push(c.y);
+            s.pz.push(c.z);
+            s.pr.push(p.collider.bounding_radius() + reach);
+        }
+        let nm = np;
+        s.flags.clear();
+        s.flags.resize(nm, 0);
+        for &(g0, g1, gc, gr) in &self.groups {
+            if g1 - g0 > 1 {
+                // one sphere around the whole group first
+                let mut any = false;
+                for (((x, y), z), r) in s.px.iter().zip(&s.py).zip(&s.pz).zip(&s.pr) {
+                    let (dx, dy, dz) = (x - gc.x, y - gc.y, z - gc.z);
+                    let rr = r + gr;
+                    any |= dx * dx + dy * dy + dz * dz <= rr * rr;
+                }
+                if !any {
+                    continue;
+                }
             }
-            for (ei, f) in s.flags.iter().enumerate() {
-                if *f == 0 {
-                    continue;
+            for (ei, e) in self.env.iter().enumerate().take(g1).skip(g0) {
+                // broad phase over the moving parts, struct of arrays: vectorises
+                let lanes = s
+                    .flags
+                    .iter_mut()
+                    .zip(&s.px)
+                    .zip(&s.py)
+                    .zip(&s.pz)
+                    .zip(&s.pr);
+                match &e.core {
+                    PlacedCore::Obb { center, rot, half } => {
+                        // exact distance from each bounding centre to the box
+                        let (cx, cy, cz) = (center.x, center.y, center.z);
+                        let (hx, hy, hz) = (half.x, half.y, half.z);
+                        let (r00, r10, r20) = (rot[(0, 0)], rot[(1, 0)], rot[(2, 0)]);
+                        let (r01, r11, r21) = (rot[(0, 1)], rot[(1, 1)], rot[(2, 1)]);
+                        let (r02, r12, r22) = (rot[(0, 2)], rot[(1, 2)], rot[(2, 2)]);
+                        for ((((f, x), y), z), r) in lanes {
+                            let (dx, dy, dz) = (x - cx, y - cy, z - cz);
+                            let lx = (r00 * dx + r10 * dy + r20 * dz).abs() - hx;
+                            let ly = (r01 * dx + r11 * dy + r21 * dz).abs() - hy;
+                            let lz = (r02 * dx + r12 * dy + r22 * dz).abs() - hz;
+                            let (lx, ly, lz) = (lx.max(0.0), ly.max(0.0), lz.max(0.0));
+                            *f = u8::from(lx * lx + ly * ly + lz * lz <= r * r);
+                        }
+                    }
+                    _ => {
+                        let c = e.pose.translation.vector;
+                        let er = e.collider.bounding_radius();
+                        for ((((f, x), y), z), r) in lanes {
+                            let (dx, dy, dz) = (x - c.x, y - c.y, z - c.z);
+                            let rr = r + er;
+                            *f = u8::from(dx * dx + dy * dy + dz * dz <= rr * rr);
+                        }
+                    }
                 }
-                let e = &self.env[ei];
-                if proven_separated(&part.collider, &s.world[pi], &e.collider, &e.pose, pad) {
-                    continue;
-                }
-                if exact_within(&part.collider, &s.world[pi], &e.collider, &e.pose, pad)? {
-                    return Ok(Some(CollisionPair::Environment(part.source, e.source)));
+                for k in 0..nm {
+                    if s.flags[k] == 0 || !self.moving_mask[k] {
+                        continue;
+                    }
+                    let part = &self.parts[k];
+                    let pc = core_of(s, k, part);
+                    if cores_separated(&part.collider, &pc, &e.collider, &e.core, pad) {
+                        continue;
+                    }
+                    let wp = s.poses[part.link] * part.origin;
+                    if exact_within(&part.collider, &wp, &e.collider, &e.pose, pad)? {
+                        return Ok(Some(CollisionPair::Environment(
+                            part.source,
+                            self.env[ei].source,
+                        )));
+                    }
                 }
             }
         }
         for &(i, k) in &self.self_pairs {
             let (i, k) = (i as usize, k as usize);
             let (a, b) = (&self.parts[i], &self.parts[k]);
-            let (pa, pb) = (&s.world[i], &s.world[k]);
-            let d2 = (pa.translation.vector - pb.translation.vector).norm_squared();
-            let rr = a.collider.bounding_radius()
-                + b.collider.bounding_radius()
-                + pad
-                + FAST_PATH_EPSILON;
-            if d2 > rr * rr || proven_separated(&a.collider, pa, &b.collider, pb, pad) {
+            let (dx, dy, dz) = (s.px[i] - s.px[k], s.py[i] - s.py[k], s.pz[i] - s.pz[k]);
+            let rr = s.pr[i] + s.pr[k] - reach;
+            if dx * dx + dy * dy + dz * dz > rr * rr {
                 continue;
             }
-            if exact_within(&a.collider, pa, &b.collider, pb, pad)? {
+            let ca = core_of(s, i, a);
+            let cb = core_of(s, k, b);
+            if cores_separated(&a.collider, &ca, &b.collider, &cb, pad) {
+                continue;
+            }
+            let (pa, pb) = (s.poses[a.link] * a.origin, s.poses[b.link] * b.origin);
+            if exact_within(&a.collider, &pa, &b.collider, &pb, pad)? {
                 return Ok(Some(CollisionPair::SelfCollision(a.source, b.source)));
             }
         }

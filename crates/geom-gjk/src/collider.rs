@@ -15,7 +15,7 @@
 //! goes to parry's GJK/EPA.
 
 use crate::{Error, Result};
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use parry3d_f64::math::{Pose as PPose, Rotation as PRot, Vector as PVec};
 use parry3d_f64::shape::{Ball, Capsule, ConvexPolyhedron, Cuboid, Cylinder, SharedShape};
 use tamp_core::{Pose, Shape};
@@ -309,7 +309,9 @@ pub(crate) enum PlacedCore {
         radius: f64,
     },
     Obb {
-        pose: Pose,
+        center: Vector3<f64>,
+        /// Box axes in the frame (columns).
+        rot: Matrix3<f64>,
         half: Vector3<f64>,
     },
     Hull {
@@ -327,10 +329,35 @@ impl PlacedCore {
                 b: pose.transform_vector(&b) + pose.translation.vector,
                 radius,
             },
-            Core::Obb { half } => PlacedCore::Obb { pose: *pose, half },
+            Core::Obb { half } => PlacedCore::Obb {
+                center: pose.translation.vector,
+                rot: pose.rotation.to_rotation_matrix().into_inner(),
+                half,
+            },
             Core::Hull => PlacedCore::Hull {
                 center: pose.translation.vector,
                 radius: c.bound_radius,
+            },
+        }
+    }
+
+    /// The core moved by the rigid transform `x -> m x + t`.
+    #[inline]
+    pub(crate) fn transformed(&self, m: &Matrix3<f64>, t: &Vector3<f64>) -> Self {
+        match self {
+            PlacedCore::Segment { a, b, radius } => PlacedCore::Segment {
+                a: m * a + t,
+                b: m * b + t,
+                radius: *radius,
+            },
+            PlacedCore::Obb { center, rot, half } => PlacedCore::Obb {
+                center: m * center + t,
+                rot: m * rot,
+                half: *half,
+            },
+            PlacedCore::Hull { center, radius } => PlacedCore::Hull {
+                center: m * center + t,
+                radius: *radius,
             },
         }
     }
@@ -341,16 +368,22 @@ impl PlacedCore {
     pub(crate) fn sphere_gap(&self, c: &Vector3<f64>, r: f64) -> f64 {
         match self {
             PlacedCore::Segment { a, b, radius } => point_segment_dist(c, a, b) - radius - r,
-            PlacedCore::Obb { pose, half } => {
-                let l = pose.inverse_transform_vector(&(c - pose.translation.vector));
-                let dx = (l.x.abs() - half.x).max(0.0);
-                let dy = (l.y.abs() - half.y).max(0.0);
-                let dz = (l.z.abs() - half.z).max(0.0);
-                (dx * dx + dy * dy + dz * dz).sqrt() - r
+            PlacedCore::Obb { center, rot, half } => {
+                let l = rot.tr_mul(&(c - center));
+                box_point_dist(&l, half) - r
             }
             PlacedCore::Hull { center, radius } => (c - center).norm() - radius - r,
         }
     }
+}
+
+/// Distance from the point `l` (box frame) to the box `[-h, h]`.
+#[inline]
+fn box_point_dist(l: &Vector3<f64>, h: &Vector3<f64>) -> f64 {
+    let dx = (l.x.abs() - h.x).max(0.0);
+    let dy = (l.y.abs() - h.y).max(0.0);
+    let dz = (l.z.abs() - h.z).max(0.0);
+    (dx * dx + dy * dy + dz * dz).sqrt()
 }
 
 #[inline]
@@ -429,10 +462,22 @@ pub(crate) fn proven_separated(
     pb: &Pose,
     margin: f64,
 ) -> bool {
-    let m = margin + FAST_PATH_EPSILON;
     let a = PlacedCore::new(ca, pa);
     let b = PlacedCore::new(cb, pb);
-    match (&a, &b) {
+    cores_separated(ca, &a, cb, &b, margin)
+}
+
+/// [`proven_separated`] on placed cores.
+#[inline]
+pub(crate) fn cores_separated(
+    ca: &Collider,
+    a: &PlacedCore,
+    cb: &Collider,
+    b: &PlacedCore,
+    margin: f64,
+) -> bool {
+    let m = margin + FAST_PATH_EPSILON;
+    match (a, b) {
         (
             PlacedCore::Segment {
                 a: a1,
@@ -445,19 +490,44 @@ pub(crate) fn proven_separated(
                 radius: r2,
             },
         ) => segment_segment_dist(a1, b1, a2, b2) - r1 - r2 > m,
-        (_, PlacedCore::Obb { .. }) => cover_gap_ok(ca, pa, &b, m),
-        (PlacedCore::Obb { .. }, _) => cover_gap_ok(cb, pb, &a, m),
+        (_, PlacedCore::Obb { .. }) => cover_gap_ok(ca, a, b, m),
+        (PlacedCore::Obb { .. }, _) => cover_gap_ok(cb, b, a, m),
         (_, PlacedCore::Hull { center, radius }) => a.sphere_gap(center, *radius) > m,
         (PlacedCore::Hull { center, radius }, _) => b.sphere_gap(center, *radius) > m,
     }
 }
 
+/// Whether every covering sphere of `c` (placed as `core`) is more than `m` from
+/// `other`.
 #[inline]
-fn cover_gap_ok(c: &Collider, p: &Pose, other: &PlacedCore, m: f64) -> bool {
-    c.cover.iter().all(|(ctr, r)| {
-        let w = p.transform_vector(ctr) + p.translation.vector;
-        other.sphere_gap(&w, *r) > m
-    })
+fn cover_gap_ok(c: &Collider, core: &PlacedCore, other: &PlacedCore, m: f64) -> bool {
+    match core {
+        PlacedCore::Segment { a, b, .. } => {
+            // the covering spheres are evenly spaced along the segment, same radius
+            let n = c.cover.len();
+            let rc = c.cover.first().map_or(0.0, |x| x.1);
+            let steps = (n.max(2) - 1) as f64;
+            match other {
+                PlacedCore::Obb { center, rot, half } => {
+                    let la = rot.tr_mul(&(a - center));
+                    let lb = rot.tr_mul(&(b - center));
+                    (0..n).all(|i| {
+                        let l = la + (lb - la) * (i as f64 / steps);
+                        box_point_dist(&l, half) - rc > m
+                    })
+                }
+                _ => (0..n).all(|i| {
+                    let w = a + (b - a) * (i as f64 / steps);
+                    other.sphere_gap(&w, rc) > m
+                }),
+            }
+        }
+        PlacedCore::Obb { center, rot, .. } => c.cover.iter().all(|(ctr, r)| {
+            let w = rot * ctr + center;
+            other.sphere_gap(&w, *r) > m
+        }),
+        PlacedCore::Hull { center, radius } => other.sphere_gap(center, *radius) > m,
+    }
 }
 
 /// parry's exact answer: whether the shapes are within `margin` (intersecting when
