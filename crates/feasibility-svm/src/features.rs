@@ -72,17 +72,32 @@ pub enum Encoding {
     /// the tool's azimuth relative to the direction of the last joint, which is what
     /// the arm's symmetry about its first axis leaves.
     RelativeSinCos,
+    /// `[r, sin theta, cos theta, h, a_r, a_t, a_z]`: the last joint's axis as a unit
+    /// vector in the frame turned by `theta` about the first axis (radial,
+    /// tangential, axial components). Free of the seam at +/- pi and of the poles
+    /// of (lambda, psi), where lambda is undefined for a vertical axis.
+    AxisVector,
+    /// `[x, y, h, a_x, a_y, a_z]`: the last joint's position and axis direction in
+    /// Cartesian coordinates of the cylinder frame; no seams and no poles.
+    Cartesian,
 }
 
 impl Encoding {
     /// Every encoding, in a fixed order.
-    pub const ALL: [Encoding; 3] = [Encoding::Raw, Encoding::SinCos, Encoding::RelativeSinCos];
+    pub const ALL: [Encoding; 5] = [
+        Encoding::Raw,
+        Encoding::SinCos,
+        Encoding::RelativeSinCos,
+        Encoding::AxisVector,
+        Encoding::Cartesian,
+    ];
 
     /// Number of columns produced.
     pub fn dim(self) -> usize {
         match self {
             Encoding::Raw => 5,
-            Encoding::SinCos | Encoding::RelativeSinCos => 7,
+            Encoding::Cartesian => 6,
+            Encoding::SinCos | Encoding::RelativeSinCos | Encoding::AxisVector => 7,
         }
     }
 
@@ -92,6 +107,8 @@ impl Encoding {
             Encoding::Raw => "raw",
             Encoding::SinCos => "sin_cos",
             Encoding::RelativeSinCos => "relative_sin_cos",
+            Encoding::AxisVector => "axis_vector",
+            Encoding::Cartesian => "cartesian",
         }
     }
 
@@ -122,6 +139,8 @@ impl Encoding {
                 "cos_rel_lambda",
                 "psi",
             ],
+            Encoding::AxisVector => &["r", "sin_theta", "cos_theta", "h", "a_r", "a_t", "a_z"],
+            Encoding::Cartesian => &["x", "y", "h", "a_x", "a_y", "a_z"],
         }
     }
 
@@ -153,6 +172,18 @@ impl Encoding {
                 let (st, ct) = f.theta.sin_cos();
                 let (sl, cl) = (f.lambda - f.theta).sin_cos();
                 out[..7].copy_from_slice(&[f.r, st, ct, f.h, sl, cl, f.psi]);
+            }
+            Encoding::AxisVector => {
+                let (st, ct) = f.theta.sin_cos();
+                let (sl, cl) = (f.lambda - f.theta).sin_cos();
+                let (sp, cp) = f.psi.sin_cos();
+                out[..7].copy_from_slice(&[f.r, st, ct, f.h, cp * cl, cp * sl, sp]);
+            }
+            Encoding::Cartesian => {
+                let (st, ct) = f.theta.sin_cos();
+                let (sl, cl) = f.lambda.sin_cos();
+                let (sp, cp) = f.psi.sin_cos();
+                out[..6].copy_from_slice(&[f.r * ct, f.r * st, f.h, cp * cl, cp * sl, sp]);
             }
         }
         self.dim()
@@ -376,13 +407,42 @@ mod tests {
         let wrap = |x: f64| (x + PI).rem_euclid(2.0 * PI) - PI;
         assert!((wrap(f.theta - f0.theta) - 0.5).abs() < 1e-12);
         assert!((wrap(f.lambda - f0.lambda) - 0.5).abs() < 1e-12);
-        // The relative encoding is invariant to it apart from theta's own columns.
-        let (mut a, mut b) = ([0.0; 7], [0.0; 7]);
-        Encoding::RelativeSinCos.encode(&f, &mut a);
-        Encoding::RelativeSinCos.encode(&f0, &mut b);
-        for k in [0, 3, 4, 5, 6] {
-            assert!((a[k] - b[k]).abs() < 1e-12);
+        // The relative encodings are invariant to it apart from theta's own columns.
+        for enc in [Encoding::RelativeSinCos, Encoding::AxisVector] {
+            let (mut a, mut b) = ([0.0; 7], [0.0; 7]);
+            enc.encode(&f, &mut a);
+            enc.encode(&f0, &mut b);
+            for k in [0, 3, 4, 5, 6] {
+                assert!((a[k] - b[k]).abs() < 1e-12);
+            }
         }
+    }
+
+    #[test]
+    fn vector_encodings_are_continuous_through_the_poles() {
+        // Two nearly vertical axes with very different lambda: close in the vector
+        // encodings, far in the angle encodings.
+        let a = RawFeatures {
+            r: 0.4,
+            theta: 0.3,
+            h: 0.2,
+            lambda: 0.0,
+            psi: FRAC_PI_2 - 1e-4,
+        };
+        let b = RawFeatures { lambda: 3.0, ..a };
+        let dist = |e: Encoding| {
+            let (mut x, mut y) = ([0.0; 7], [0.0; 7]);
+            let n = e.encode(&a, &mut x);
+            e.encode(&b, &mut y);
+            (0..n).map(|k| (x[k] - y[k]).powi(2)).sum::<f64>().sqrt()
+        };
+        assert!(dist(Encoding::AxisVector) < 1e-3);
+        assert!(dist(Encoding::Cartesian) < 1e-3);
+        assert!(dist(Encoding::SinCos) > 1.0);
+        // Unit axis vectors.
+        let mut x = [0.0; 7];
+        Encoding::AxisVector.encode(&a, &mut x);
+        assert!((x[4] * x[4] + x[5] * x[5] + x[6] * x[6] - 1.0).abs() < 1e-12);
     }
 
     #[test]

@@ -15,4 +15,4 @@ pub use model::{
     Accuracies, EncodingScore, Kernel, MODEL_FORMAT, MODEL_FORMAT_VERSION, ModelFile,
     ReachPredictor, TrainingInfo,
 };
-pub use svm::{FastRbf, LANES, RbfSvm, Scaler, exp2_neg_lanes};
+pub use svm::{FastRbf, LANES, RbfSvm, Scaler, exp2_lanes, exp2_neg_lanes};

@@ -10,6 +10,10 @@
 //! polynomial on the float's bits, so that the inner loop has no branches and no
 //! library calls and the compiler vectorises it.
 
+// Lane loops are written index by index on purpose: fixed-length loops over arrays
+// that the compiler turns into vector instructions.
+#![allow(clippy::needless_range_loop)]
+
 use crate::error::{Error, Result, check_finite};
 use serde::{Deserialize, Serialize};
 
@@ -174,83 +178,78 @@ impl RbfSvm {
 /// Lanes of one block of the fast path.
 pub const LANES: usize = 8;
 
-/// Taylor coefficients of `2^f = e^(f ln 2)` to degree 6 (`ln2^k / k!`).
-const EXP2_C: [f32; 7] = [
-    1.0,
-    std::f32::consts::LN_2,
-    0.240_226_5,
-    0.055_504_11,
-    0.009_618_129,
-    0.001_333_355_8,
-    0.000_154_035_3,
+/// Coefficients of a degree-5 polynomial for `2^f` on `[-0.5, 0.5]` (least squares
+/// in the relative error on Chebyshev nodes; relative error below 1e-7 in exact
+/// arithmetic, below 2e-7 in f32).
+const EXP2_C: [f32; 6] = [
+    1.000_000_1,
+    0.693_146_94,
+    0.240_221_22,
+    0.055_507_425,
+    0.009_675_46,
+    0.001_326_697,
 ];
 
-/// A slice of exactly `LANES` values as an array (the chunking guarantees it).
+/// `2^t` for `t <= ~0` lane by lane, branch-free: `t` clamped at -125 (so the result
+/// is at least 2^-125, a normal float, never 0), rounded to an integer `n` by the
+/// magic-number trick, a degree-5 polynomial for the fraction, `n` added to the
+/// exponent bits. Each step is its own loop over the lanes so that each compiles to
+/// one vector instruction.
 #[inline(always)]
-fn as_lanes(s: &[f32]) -> &[f32; LANES] {
-    s.try_into().unwrap_or(&[0.0; LANES])
-}
-
-#[inline(always)]
-fn accumulate_sq_diff(d2: &mut [f32; LANES], col: &[f32; LANES], zk: f32) {
-    for l in 0..LANES {
-        let d = col[l] - zk;
-        d2[l] += d * d;
-    }
-}
-
-/// `2^(-d2)` for `d2 >= 0`, branch-free: round to an integer `n` by the magic-number
-/// trick, a degree-6 polynomial for the fraction, `n` added to the exponent bits
-/// (relative error below 3e-7 for `d2 <= 125`, 0 beyond). Lane by lane, each step as its own loop over the
-/// lanes so that every step is one vector instruction.
-#[inline(always)]
-pub fn exp2_neg_lanes(d2: &[f32; LANES]) -> [f32; LANES] {
-    const MAGIC: f32 = 12_582_912.0;
-    let mut t = [0.0f32; LANES];
+pub fn exp2_lanes(t: &[f32; LANES]) -> [f32; LANES] {
+    const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23: adding it rounds to an integer
+    let mut c = [0.0f32; LANES];
     let mut k = [0.0f32; LANES];
     let mut f = [0.0f32; LANES];
     for l in 0..LANES {
-        let x = -d2[l];
-        t[l] = if x < -125.0 { -125.0 } else { x };
+        c[l] = if t[l] < -125.0 { -125.0 } else { t[l] };
     }
     for l in 0..LANES {
-        k[l] = t[l] + MAGIC;
+        k[l] = c[l] + MAGIC;
     }
     for l in 0..LANES {
-        f[l] = t[l] - (k[l] - MAGIC);
+        f[l] = c[l] - (k[l] - MAGIC);
     }
-    let mut p = [EXP2_C[6]; LANES];
-    for c in EXP2_C[..6].iter().rev() {
+    let mut p = [EXP2_C[5]; LANES];
+    for coef in EXP2_C[..5].iter().rev() {
         for l in 0..LANES {
-            p[l] = p[l] * f[l] + c;
+            p[l] = p[l] * f[l] + coef;
         }
     }
     let mut out = [0.0f32; LANES];
     for l in 0..LANES {
         let shift = (k[l].to_bits() as i32).wrapping_sub(MAGIC.to_bits() as i32);
-        let bits = (p[l].to_bits() as i32).wrapping_add(shift << 23);
-        let v = f32::from_bits(bits as u32);
-        out[l] = if t[l] > -125.0 { v } else { 0.0 };
+        out[l] = f32::from_bits((p[l].to_bits() as i32).wrapping_add(shift << 23) as u32);
     }
     out
 }
 
+/// `2^(-d2)` for `d2 >= 0`, lane by lane (see [`exp2_lanes`]; at least 2^-125).
 #[inline(always)]
-fn accumulate_kernels(acc: &mut [f64; LANES], coef: &[f32; LANES], d2: &[f32; LANES]) {
-    let e = exp2_neg_lanes(d2);
+pub fn exp2_neg_lanes(d2: &[f32; LANES]) -> [f32; LANES] {
+    let mut t = [0.0f32; LANES];
     for l in 0..LANES {
-        acc[l] += f64::from(coef[l] * e[l]);
+        t[l] = -d2[l];
     }
+    exp2_lanes(&t)
 }
+
+/// Blocks of [`LANES`] support vectors summed in f32 before the partial sums are
+/// added to the f64 total (bounds the f32 rounding of long sums).
+const FLUSH_BLOCKS: usize = 16;
 
 /// The fast f32 path: scaler, `gamma` and support vectors folded together, stored
 /// struct-of-arrays in blocks of [`LANES`].
+///
+/// With `z' = sqrt(gamma log2 e) (x - mean) / scale` and `s'_i` scaled the same way,
+/// `exp(-gamma |z - s_i|^2) = 2^(2 z'.s'_i - |s'_i|^2 - |z'|^2)`: per support vector
+/// one dot product (`dim` multiply-adds) and one exponential.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FastRbf {
     dim: usize,
     blocks: usize,
-    /// `dim * blocks * LANES` values: block b, column k, lane l at
-    /// `(b * dim + k) * LANES + l`.
+    /// Per block `(dim + 1) * LANES` values: column k, lane l at `k * LANES + l`,
+    /// then `-|s'|^2` of each lane.
     sv: Vec<f32>,
     /// `blocks * LANES` coefficients, 0 in the padding.
     coef: Vec<f32>,
@@ -266,7 +265,7 @@ impl FastRbf {
     /// passed to [`FastRbf::decision`]).
     pub fn new(svm: &RbfSvm, scaler: &Scaler) -> Result<Self> {
         let dim = svm.dim();
-        if scaler.dim() != dim {
+        if scaler.dim() != dim || dim > crate::MAX_ENCODED_DIM {
             return Err(Error::DimensionMismatch {
                 what: "scaler",
                 expected: dim,
@@ -276,7 +275,8 @@ impl FastRbf {
         let s = (svm.gamma() * std::f64::consts::LOG2_E).sqrt();
         let n = svm.n_sv();
         let blocks = n.div_ceil(LANES).max(1);
-        let mut sv = vec![0.0f32; dim * blocks * LANES];
+        let stride = (dim + 1) * LANES;
+        let mut sv = vec![0.0f32; blocks * stride];
         let mut coef = vec![0.0f32; blocks * LANES];
         for (i, (row, c)) in svm
             .support_vectors()
@@ -285,9 +285,13 @@ impl FastRbf {
             .enumerate()
         {
             let (b, l) = (i / LANES, i % LANES);
+            let mut sq = 0.0f64;
             for (k, v) in row.iter().enumerate() {
-                sv[(b * dim + k) * LANES + l] = (v * s) as f32;
+                let scaled = (v * s) as f32;
+                sv[b * stride + k * LANES + l] = scaled;
+                sq += f64::from(scaled) * f64::from(scaled);
             }
+            sv[b * stride + dim * LANES + l] = -sq as f32;
             coef[i] = *c as f32;
         }
         Ok(Self {
@@ -306,32 +310,65 @@ impl FastRbf {
         self.dim
     }
 
+    /// Number of blocks of [`LANES`] support vectors (the last one padded).
+    pub fn blocks(&self) -> usize {
+        self.blocks
+    }
+
     /// Decision value of an *unscaled* encoded input `x` (length `dim`). Kernel
-    /// terms in f32, the sum over support vectors in f64 lanes.
+    /// terms and short sums in f32, the total in f64.
     ///
     /// # Panics
     /// When `x` is shorter than `dim`.
     pub fn decision(&self, x: &[f64]) -> f64 {
-        let mut z = [0.0f32; crate::MAX_ENCODED_DIM];
         let dim = self.dim;
-        for k in 0..dim {
-            z[k] = ((x[k] as f32) - self.in_mean[k]) * self.in_scale[k];
+        let mut z2 = [0.0f32; crate::MAX_ENCODED_DIM];
+        let mut zz = 0.0f32;
+        for (k, xk) in x[..dim].iter().enumerate() {
+            let z = ((*xk as f32) - self.in_mean[k]) * self.in_scale[k];
+            zz += z * z;
+            z2[k] = 2.0 * z;
         }
-        let mut acc = [0.0f64; LANES];
-        for (block, coef) in self
+        let z2 = &z2[..dim];
+        let mut total = 0.0f64;
+        let stride = (dim + 1) * LANES;
+        for (group_sv, group_coef) in self
             .sv
-            .chunks_exact(dim * LANES)
-            .zip(self.coef.chunks_exact(LANES))
+            .chunks(stride * FLUSH_BLOCKS)
+            .zip(self.coef.chunks(LANES * FLUSH_BLOCKS))
         {
-            let mut d2 = [0.0f32; LANES];
-            for (col, &zk) in block.chunks_exact(LANES).zip(&z[..dim]) {
-                accumulate_sq_diff(&mut d2, as_lanes(col), zk);
+            let mut acc = [0.0f32; LANES];
+            for (block, coef) in group_sv
+                .chunks_exact(stride)
+                .zip(group_coef.chunks_exact(LANES))
+            {
+                let (cols, w) = block.split_at(dim * LANES);
+                let mut t = *as_lanes(w);
+                for l in 0..LANES {
+                    t[l] -= zz;
+                }
+                for (col, &zk) in cols.chunks_exact(LANES).zip(z2) {
+                    let col = as_lanes(col);
+                    for l in 0..LANES {
+                        t[l] += col[l] * zk;
+                    }
+                }
+                let e = exp2_lanes(&t);
+                let coef = as_lanes(coef);
+                for l in 0..LANES {
+                    acc[l] += coef[l] * e[l];
+                }
             }
-            accumulate_kernels(&mut acc, as_lanes(coef), &d2);
+            total += acc.iter().map(|v| f64::from(*v)).sum::<f64>();
         }
-        debug_assert_eq!(self.coef.len(), self.blocks * LANES);
-        acc.iter().sum::<f64>() + self.bias
+        total + self.bias
     }
+}
+
+/// A slice of exactly `LANES` values as an array (the chunking guarantees the length).
+#[inline(always)]
+fn as_lanes(s: &[f32]) -> &[f32; LANES] {
+    s.try_into().unwrap_or(&[0.0; LANES])
 }
 
 #[cfg(test)]
@@ -342,7 +379,7 @@ mod tests {
     fn exp2_matches_std_to_f32_precision() {
         let mut worst = 0.0f64;
         for i in 0..25_000 {
-            let d2: [f32; LANES] = std::array::from_fn(|l| (i * LANES + l) as f32 * 6e-4);
+            let d2: [f32; LANES] = std::array::from_fn(|l| (i * LANES + l) as f32 * 6e-4); // 0 .. 120
             let got = exp2_neg_lanes(&d2);
             for l in 0..LANES {
                 let want = 2f64.powf(-f64::from(d2[l]));
@@ -351,11 +388,12 @@ mod tests {
         }
         assert!(worst < 3e-7, "worst relative error {worst}");
         let e = exp2_neg_lanes(&[0.0, 200.0, 1.0, 0.5, 3.0, 1e30, f32::INFINITY, 2.0]);
-        assert_eq!(e[0], 1.0);
-        assert_eq!(e[1], 0.0);
-        assert_eq!(e[2], 0.5);
-        assert_eq!(e[5], 0.0);
-        assert_eq!(e[6], 0.0);
+        assert!((e[0] - 1.0).abs() < 2e-7);
+        assert!((e[2] - 0.5).abs() < 1e-7);
+        // Far away: clamped to 2^-125, never 0, never garbage.
+        for v in [e[1], e[5], e[6]] {
+            assert!(v > 0.0 && v < 1e-37, "{v}");
+        }
     }
 
     #[test]
