@@ -461,7 +461,7 @@ impl RobotModel {
         }
     }
 
-    /// Forward kinematics of all links into `rot` / `pos` style pose buffer (unchecked).
+    /// Forward kinematics of all links into `poses` (sizes unchecked).
     #[inline]
     pub(crate) fn fk_unchecked(&self, q: &[f64], poses: &mut [Pose]) {
         poses[0] = Pose::identity();
