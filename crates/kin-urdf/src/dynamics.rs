@@ -108,7 +108,26 @@ impl RobotModel {
 
     /// RNEA into `out` (length dof), sizes already checked.
     pub(crate) fn rnea_into(&self, s: &mut Scratch, q: &[f64], t: RneaTerms<'_>, out: &mut [f64]) {
+        // One monomorphised copy per combination of terms: no per-body branches.
+        match (t.qd.is_some(), t.qdd.is_some()) {
+            (true, true) => self.rnea_impl::<true, true>(s, q, t, out),
+            (true, false) => self.rnea_impl::<true, false>(s, q, t, out),
+            (false, true) => self.rnea_impl::<false, true>(s, q, t, out),
+            (false, false) => self.rnea_impl::<false, false>(s, q, t, out),
+        }
+    }
+
+    #[inline(always)]
+    fn rnea_impl<const VEL: bool, const ACC: bool>(
+        &self,
+        s: &mut Scratch,
+        q: &[f64],
+        t: RneaTerms<'_>,
+        out: &mut [f64],
+    ) {
         let nb = self.bodies.len();
+        let qd = t.qd.unwrap_or(q);
+        let qdd = t.qdd.unwrap_or(q);
         self.body_transforms(q, &mut s.rot, &mut s.pos);
         // Base: zero velocity, acceleration -g (gravity as a fictitious base acceleration).
         s.w[0] = Vector3::zeros();
@@ -129,7 +148,7 @@ impl RobotModel {
             let mut v = r.tr_mul(&(vp + wp.cross(&rp)));
             let mut aw = r.tr_mul(&awp);
             let mut av = r.tr_mul(&(avp + awp.cross(&rp)));
-            if let Some(qd) = t.qd {
+            if VEL {
                 let sd = b.axis * qd[k - 1];
                 if b.prismatic {
                     v += sd;
@@ -141,7 +160,7 @@ impl RobotModel {
                     av += v.cross(&sd);
                 }
             }
-            if let Some(qdd) = t.qdd {
+            if ACC {
                 let sa = b.axis * qdd[k - 1];
                 if b.prismatic {
                     av += sa;
@@ -153,7 +172,7 @@ impl RobotModel {
             // f = I a + v x* (I v)
             let mut fnn = i.ibar * aw + i.h.cross(&av);
             let mut ff = i.m * av - i.h.cross(&aw);
-            if t.qd.is_some() {
+            if VEL {
                 let ln = i.ibar * w + i.h.cross(&v);
                 let lf = i.m * v - i.h.cross(&w);
                 fnn += w.cross(&ln) + v.cross(&lf);
@@ -174,7 +193,7 @@ impl RobotModel {
             } else {
                 b.axis.dot(&fnn)
             };
-            if let Some(qdd) = t.qdd {
+            if ACC {
                 tau += self.armature[k - 1] * qdd[k - 1];
             }
             out[k - 1] = tau;
