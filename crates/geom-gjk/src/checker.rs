@@ -36,7 +36,9 @@
 //! joints): between two consecutive checked states no point of the robot or of a
 //! carried object moves more than `resolution` (default 5 mm) in the base frame.
 
-use crate::collider::{Collider, FAST_PATH_EPSILON, PlacedCore, cores_separated, exact_within};
+use crate::collider::{
+    Collider, FAST_PATH_EPSILON, PlacedCore, Verdict, core_verdict, exact_within,
+};
 use crate::robot::RobotCollider;
 use crate::world::{CollisionWorld, ObjectId, ObjectKind, RobotId};
 use crate::{Error, Result};
@@ -141,8 +143,23 @@ struct EnvItem {
     source: EnvSource,
 }
 
+#[derive(Debug, Clone)]
+struct LinkGroup {
+    link: usize,
+    parts: Vec<u32>,
+    moving_parts: Vec<u32>,
+    center: nalgebra::Vector3<f64>,
+    radius: f64,
+}
+
 #[derive(Default)]
 struct Scratch {
+    // link group spheres, struct of arrays
+    gx: Vec<f64>,
+    gy: Vec<f64>,
+    gz: Vec<f64>,
+    gr: Vec<f64>,
+    gflags: Vec<u8>,
     poses: Vec<Pose>,
     mats: Vec<nalgebra::Matrix3<f64>>,
     world: Vec<Pose>,
@@ -152,7 +169,6 @@ struct Scratch {
     py: Vec<f64>,
     pz: Vec<f64>,
     pr: Vec<f64>,
-    flags: Vec<u8>,
     q: Vec<f64>,
 }
 
@@ -160,6 +176,46 @@ struct Scratch {
 fn core_of(s: &mut Scratch, i: usize, part: &Part) -> PlacedCore {
     let (m, t) = (&s.mats[part.link], &s.poses[part.link].translation.vector);
     *s.cores[i].get_or_insert_with(|| part.lcore.transformed(m, t))
+}
+
+/// Broad-phase flags of the spheres `(x, y, z, r)` against one environment item: exact
+/// sphere-box distance for boxes, sphere-sphere otherwise.
+#[inline]
+fn sphere_flags(
+    core: &PlacedCore,
+    e: &EnvItem,
+    px: &[f64],
+    py: &[f64],
+    pz: &[f64],
+    pr: &[f64],
+    flags: &mut [u8],
+) {
+    let lanes = flags.iter_mut().zip(px).zip(py).zip(pz).zip(pr);
+    match core {
+        PlacedCore::Obb { center, rot, half } => {
+            let (cx, cy, cz) = (center.x, center.y, center.z);
+            let (hx, hy, hz) = (half.x, half.y, half.z);
+            let (r00, r10, r20) = (rot[(0, 0)], rot[(1, 0)], rot[(2, 0)]);
+            let (r01, r11, r21) = (rot[(0, 1)], rot[(1, 1)], rot[(2, 1)]);
+            let (r02, r12, r22) = (rot[(0, 2)], rot[(1, 2)], rot[(2, 2)]);
+            for ((((f, x), y), z), r) in lanes {
+                let (dx, dy, dz) = (x - cx, y - cy, z - cz);
+                let lx = ((r00 * dx + r10 * dy + r20 * dz).abs() - hx).max(0.0);
+                let ly = ((r01 * dx + r11 * dy + r21 * dz).abs() - hy).max(0.0);
+                let lz = ((r02 * dx + r12 * dy + r22 * dz).abs() - hz).max(0.0);
+                *f = u8::from(lx * lx + ly * ly + lz * lz <= r * r);
+            }
+        }
+        _ => {
+            let c = e.pose.translation.vector;
+            let er = e.collider.bounding_radius();
+            for ((((f, x), y), z), r) in lanes {
+                let (dx, dy, dz) = (x - c.x, y - c.y, z - c.z);
+                let rr = r + er;
+                *f = u8::from(dx * dx + dy * dy + dz * dz <= rr * rr);
+            }
+        }
+    }
 }
 
 thread_local! {
@@ -182,10 +238,14 @@ pub struct ArmChecker {
     parts: Vec<Part>,
     /// Parts that move with some joint: checked against the environment.
     moving: Vec<u32>,
-    /// Per part: whether it moves.
-    moving_mask: Vec<bool>,
     /// Links that carry parts.
     part_links: Vec<usize>,
+    /// Per link group (one per link carrying parts): the link, its parts, and a sphere
+    /// around them in the link frame (centre, radius).
+    link_groups: Vec<LinkGroup>,
+    /// Self pairs grouped by link pair: `(group a, group b, start, end)` into
+    /// `self_pairs`.
+    link_pairs: Vec<(u32, u32, u32, u32)>,
     self_pairs: Vec<(u32, u32)>,
     env: Vec<EnvItem>,
     /// Runs of environment items with one bounding sphere (another robot's parts):
@@ -368,14 +428,71 @@ impl ArmChecker {
             groups.push((i, j, c, r));
             i = j;
         }
-        let moving_mask = (0..parts.len())
-            .map(|i| moving.contains(&(i as u32)))
-            .collect();
         let mut part_links: Vec<usize> = parts.iter().map(|p| p.link).collect();
         part_links.sort_unstable();
         part_links.dedup();
+        let mut link_groups: Vec<LinkGroup> = part_links
+            .iter()
+            .map(|&l| {
+                let idx: Vec<u32> = (0..parts.len() as u32)
+                    .filter(|&i| parts[i as usize].link == l)
+                    .collect();
+                let (mut lo, mut hi) = (
+                    nalgebra::Vector3::repeat(f64::INFINITY),
+                    nalgebra::Vector3::repeat(f64::NEG_INFINITY),
+                );
+                for &i in &idx {
+                    let c = parts[i as usize].origin.translation.vector;
+                    lo = lo.inf(&c);
+                    hi = hi.sup(&c);
+                }
+                let center = (lo + hi) / 2.0;
+                let radius = idx
+                    .iter()
+                    .map(|&i| {
+                        let p = &parts[i as usize];
+                        (p.origin.translation.vector - center).norm() + p.collider.bounding_radius()
+                    })
+                    .fold(0.0, f64::max);
+                let moving_parts = idx.iter().copied().filter(|i| moving.contains(i)).collect();
+                LinkGroup {
+                    link: l,
+                    parts: idx,
+                    moving_parts,
+                    center,
+                    radius,
+                }
+            })
+            .collect();
+        link_groups.retain(|g| !g.parts.is_empty());
+        let group_of = |part: u32| -> u32 {
+            link_groups
+                .iter()
+                .position(|g| g.parts.contains(&part))
+                .unwrap_or(0) as u32
+        };
+        let mut keyed: Vec<((u32, u32), (u32, u32))> = self_pairs
+            .iter()
+            .map(|&(i, k)| {
+                let (a, b) = (group_of(i), group_of(k));
+                ((a.min(b), a.max(b)), (i, k))
+            })
+            .collect();
+        keyed.sort_unstable();
+        let self_pairs: Vec<(u32, u32)> = keyed.iter().map(|x| x.1).collect();
+        let mut link_pairs = Vec::new();
+        let mut i = 0;
+        while i < keyed.len() {
+            let mut j = i;
+            while j < keyed.len() && keyed[j].0 == keyed[i].0 {
+                j += 1;
+            }
+            link_pairs.push((keyed[i].0.0, keyed[i].0.1, i as u32, j as u32));
+            i = j;
+        }
         Ok(Self {
-            moving_mask,
+            link_groups,
+            link_pairs,
             part_links,
             kin,
             groups,
@@ -476,14 +593,25 @@ impl ArmChecker {
             s.pz.push(c.z);
             s.pr.push(p.collider.bounding_radius() + reach);
         }
-        let nm = np;
-        s.flags.clear();
-        s.flags.resize(nm, 0);
+        let ng = self.link_groups.len();
+        s.gx.clear();
+        s.gy.clear();
+        s.gz.clear();
+        s.gr.clear();
+        for g in &self.link_groups {
+            let c = s.mats[g.link] * g.center + s.poses[g.link].translation.vector;
+            s.gx.push(c.x);
+            s.gy.push(c.y);
+            s.gz.push(c.z);
+            s.gr.push(g.radius + reach);
+        }
+        s.gflags.clear();
+        s.gflags.resize(ng, 0);
         for &(g0, g1, gc, gr) in &self.groups {
             if g1 - g0 > 1 {
                 // one sphere around the whole group first
                 let mut any = false;
-                for (((x, y), z), r) in s.px.iter().zip(&s.py).zip(&s.pz).zip(&s.pr) {
+                for (((x, y), z), r) in s.gx.iter().zip(&s.gy).zip(&s.gz).zip(&s.gr) {
                     let (dx, dy, dz) = (x - gc.x, y - gc.y, z - gc.z);
                     let rr = r + gr;
                     any |= dx * dx + dy * dy + dz * dz <= rr * rr;
@@ -493,76 +621,79 @@ impl ArmChecker {
                 }
             }
             for (ei, e) in self.env.iter().enumerate().take(g1).skip(g0) {
-                // broad phase over the moving parts, struct of arrays: vectorises
-                let lanes = s
-                    .flags
-                    .iter_mut()
-                    .zip(&s.px)
-                    .zip(&s.py)
-                    .zip(&s.pz)
-                    .zip(&s.pr);
-                match &e.core {
-                    PlacedCore::Obb { center, rot, half } => {
-                        // exact distance from each bounding centre to the box
-                        let (cx, cy, cz) = (center.x, center.y, center.z);
-                        let (hx, hy, hz) = (half.x, half.y, half.z);
-                        let (r00, r10, r20) = (rot[(0, 0)], rot[(1, 0)], rot[(2, 0)]);
-                        let (r01, r11, r21) = (rot[(0, 1)], rot[(1, 1)], rot[(2, 1)]);
-                        let (r02, r12, r22) = (rot[(0, 2)], rot[(1, 2)], rot[(2, 2)]);
-                        for ((((f, x), y), z), r) in lanes {
-                            let (dx, dy, dz) = (x - cx, y - cy, z - cz);
-                            let lx = (r00 * dx + r10 * dy + r20 * dz).abs() - hx;
-                            let ly = (r01 * dx + r11 * dy + r21 * dz).abs() - hy;
-                            let lz = (r02 * dx + r12 * dy + r22 * dz).abs() - hz;
-                            let (lx, ly, lz) = (lx.max(0.0), ly.max(0.0), lz.max(0.0));
-                            *f = u8::from(lx * lx + ly * ly + lz * lz <= r * r);
-                        }
-                    }
-                    _ => {
-                        let c = e.pose.translation.vector;
-                        let er = e.collider.bounding_radius();
-                        for ((((f, x), y), z), r) in lanes {
-                            let (dx, dy, dz) = (x - c.x, y - c.y, z - c.z);
-                            let rr = r + er;
-                            *f = u8::from(dx * dx + dy * dy + dz * dz <= rr * rr);
-                        }
-                    }
-                }
-                for k in 0..nm {
-                    if s.flags[k] == 0 || !self.moving_mask[k] {
+                // broad phase over the link spheres, struct of arrays: vectorises
+                sphere_flags(&e.core, e, &s.gx, &s.gy, &s.gz, &s.gr, &mut s.gflags);
+                for g in 0..ng {
+                    if s.gflags[g] == 0 {
                         continue;
                     }
-                    let part = &self.parts[k];
-                    let pc = core_of(s, k, part);
-                    if cores_separated(&part.collider, &pc, &e.collider, &e.core, pad) {
-                        continue;
-                    }
-                    let wp = s.poses[part.link] * part.origin;
-                    if exact_within(&part.collider, &wp, &e.collider, &e.pose, pad)? {
-                        return Ok(Some(CollisionPair::Environment(
-                            part.source,
-                            self.env[ei].source,
-                        )));
+                    for &k in &self.link_groups[g].moving_parts {
+                        let k = k as usize;
+                        let c = nalgebra::Vector3::new(s.px[k], s.py[k], s.pz[k]);
+                        let gap = match &e.core {
+                            PlacedCore::Obb { .. } => e.core.sphere_gap(&c, s.pr[k]),
+                            _ => {
+                                (c - e.pose.translation.vector).norm()
+                                    - s.pr[k]
+                                    - e.collider.bounding_radius()
+                            }
+                        };
+                        if gap > 0.0 {
+                            continue;
+                        }
+                        let part = &self.parts[k];
+                        let pc = core_of(s, k, part);
+                        let hit = match core_verdict(&part.collider, &pc, &e.collider, &e.core, pad)
+                        {
+                            Verdict::Separated => false,
+                            Verdict::Colliding => true,
+                            Verdict::Unknown => {
+                                let wp = s.poses[part.link] * part.origin;
+                                exact_within(&part.collider, &wp, &e.collider, &e.pose, pad)?
+                            }
+                        };
+                        if hit {
+                            return Ok(Some(CollisionPair::Environment(
+                                part.source,
+                                self.env[ei].source,
+                            )));
+                        }
                     }
                 }
             }
         }
-        for &(i, k) in &self.self_pairs {
-            let (i, k) = (i as usize, k as usize);
-            let (a, b) = (&self.parts[i], &self.parts[k]);
-            let (dx, dy, dz) = (s.px[i] - s.px[k], s.py[i] - s.py[k], s.pz[i] - s.pz[k]);
-            let rr = s.pr[i] + s.pr[k] - reach;
+        for &(ga, gb, p0, p1) in &self.link_pairs {
+            let (ga, gb) = (ga as usize, gb as usize);
+            let (dx, dy, dz) = (
+                s.gx[ga] - s.gx[gb],
+                s.gy[ga] - s.gy[gb],
+                s.gz[ga] - s.gz[gb],
+            );
+            let rr = s.gr[ga] + s.gr[gb] - reach;
             if dx * dx + dy * dy + dz * dz > rr * rr {
                 continue;
             }
-            let ca = core_of(s, i, a);
-            let cb = core_of(s, k, b);
-            if cores_separated(&a.collider, &ca, &b.collider, &cb, pad) {
-                continue;
-            }
-            let (pa, pb) = (s.poses[a.link] * a.origin, s.poses[b.link] * b.origin);
-            if exact_within(&a.collider, &pa, &b.collider, &pb, pad)? {
-                return Ok(Some(CollisionPair::SelfCollision(a.source, b.source)));
+            for &(i, k) in &self.self_pairs[p0 as usize..p1 as usize] {
+                let (i, k) = (i as usize, k as usize);
+                let (a, b) = (&self.parts[i], &self.parts[k]);
+                let (dx, dy, dz) = (s.px[i] - s.px[k], s.py[i] - s.py[k], s.pz[i] - s.pz[k]);
+                let rr = s.pr[i] + s.pr[k] - reach;
+                if dx * dx + dy * dy + dz * dz > rr * rr {
+                    continue;
+                }
+                let ca = core_of(s, i, a);
+                let cb = core_of(s, k, b);
+                let hit = match core_verdict(&a.collider, &ca, &b.collider, &cb, pad) {
+                    Verdict::Separated => false,
+                    Verdict::Colliding => true,
+                    Verdict::Unknown => {
+                        let (pa, pb) = (s.poses[a.link] * a.origin, s.poses[b.link] * b.origin);
+                        exact_within(&a.collider, &pa, &b.collider, &pb, pad)?
+                    }
+                };
+                if hit {
+                    return Ok(Some(CollisionPair::SelfCollision(a.source, b.source)));
+                }
             }
         }
         Ok(None)

@@ -81,6 +81,8 @@ pub struct Collider {
     parry_offset: Option<Pose>,
     bound_radius: f64,
     pub(crate) core: Core,
+    /// Whether the core is the shape itself (sphere, capsule, box), not an outer bound.
+    pub(crate) core_exact: bool,
     /// Covering spheres: centres in the shape's frame and radii.
     pub(crate) cover: Vec<(Vector3<f64>, f64)>,
 }
@@ -230,6 +232,10 @@ impl Collider {
             parry_offset,
             bound_radius: shape.bounding_radius(),
             core,
+            core_exact: matches!(
+                shape,
+                Shape::Sphere { .. } | Shape::Capsule { .. } | Shape::Box { .. }
+            ),
             cover,
         })
     }
@@ -450,8 +456,12 @@ pub(crate) fn segment_segment_dist(
 }
 
 /// Tolerance added to every fast separation proof, covering floating-point rounding
-/// in the sphere arithmetic (m).
-pub const FAST_PATH_EPSILON: f64 = 1e-9;
+/// in the sphere arithmetic and GJK's own tolerance (m).
+pub const FAST_PATH_EPSILON: f64 = 1e-7;
+
+/// How far inside the margin an analytic distance must be for the fast path to call a
+/// pair colliding without asking parry (m): larger than GJK's distance error.
+pub const COLLISION_TOLERANCE: f64 = 1e-6;
 
 /// Whether the fast tests prove that collider `ca` at `pa` and `cb` at `pb` are more
 /// than `margin` apart. `false` means "not proven", not "colliding".
@@ -467,6 +477,17 @@ pub(crate) fn proven_separated(
     cores_separated(ca, &a, cb, &b, margin)
 }
 
+/// What the fast tests can tell about a pair.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Verdict {
+    /// More than the margin apart.
+    Separated,
+    /// Within the margin, by an exact (analytic) distance, [`COLLISION_TOLERANCE`] to spare.
+    Colliding,
+    /// Ask parry.
+    Unknown,
+}
+
 /// [`proven_separated`] on placed cores.
 #[inline]
 pub(crate) fn cores_separated(
@@ -476,7 +497,23 @@ pub(crate) fn cores_separated(
     b: &PlacedCore,
     margin: f64,
 ) -> bool {
+    core_verdict(ca, a, cb, b, margin) == Verdict::Separated
+}
+
+/// The fast verdict on a pair. `Colliding` only where both cores are the shapes
+/// themselves and the analytic distance is below the margin by more than
+/// [`COLLISION_TOLERANCE`]; `Separated` where outer bounds are apart by more than the
+/// margin plus [`FAST_PATH_EPSILON`].
+#[inline]
+pub(crate) fn core_verdict(
+    ca: &Collider,
+    a: &PlacedCore,
+    cb: &Collider,
+    b: &PlacedCore,
+    margin: f64,
+) -> Verdict {
     let m = margin + FAST_PATH_EPSILON;
+    let hit = margin - COLLISION_TOLERANCE;
     match (a, b) {
         (
             PlacedCore::Segment {
@@ -489,11 +526,69 @@ pub(crate) fn cores_separated(
                 b: b2,
                 radius: r2,
             },
-        ) => segment_segment_dist(a1, b1, a2, b2) - r1 - r2 > m,
-        (_, PlacedCore::Obb { .. }) => cover_gap_ok(ca, a, b, m),
-        (PlacedCore::Obb { .. }, _) => cover_gap_ok(cb, b, a, m),
-        (_, PlacedCore::Hull { center, radius }) => a.sphere_gap(center, *radius) > m,
-        (PlacedCore::Hull { center, radius }, _) => b.sphere_gap(center, *radius) > m,
+        ) => {
+            let d = segment_segment_dist(a1, b1, a2, b2) - r1 - r2;
+            if d > m {
+                Verdict::Separated
+            } else if d < hit && ca.core_exact && cb.core_exact {
+                Verdict::Colliding
+            } else {
+                Verdict::Unknown
+            }
+        }
+        (_, PlacedCore::Obb { .. }) => cover_verdict(ca, a, b, m, hit),
+        (PlacedCore::Obb { .. }, _) => cover_verdict(cb, b, a, m, hit),
+        (_, PlacedCore::Hull { center, radius }) => sep(a.sphere_gap(center, *radius) > m),
+        (PlacedCore::Hull { center, radius }, _) => sep(b.sphere_gap(center, *radius) > m),
+    }
+}
+
+#[inline]
+fn sep(b: bool) -> Verdict {
+    if b {
+        Verdict::Separated
+    } else {
+        Verdict::Unknown
+    }
+}
+
+/// Covering spheres of `c` (placed as `core`) against the box `other`: separated when
+/// every sphere is more than `m` away; colliding when `c` is exact and a point of its
+/// core (a point of a capsule's axis within its radius, a box centre) is within `hit`.
+#[inline]
+fn cover_verdict(c: &Collider, core: &PlacedCore, other: &PlacedCore, m: f64, hit: f64) -> Verdict {
+    let PlacedCore::Obb { center, rot, half } = other else {
+        return sep(cover_gap_ok(c, core, other, m));
+    };
+    match core {
+        PlacedCore::Segment { a, b, radius } => {
+            let n = c.cover.len();
+            let rc = c.cover.first().map_or(0.0, |x| x.1);
+            let steps = (n.max(2) - 1) as f64;
+            let la = rot.tr_mul(&(a - center));
+            let lb = rot.tr_mul(&(b - center));
+            let mut all_clear = true;
+            for i in 0..n {
+                let l = la + (lb - la) * (i as f64 / steps);
+                let d = box_point_dist(&l, half);
+                if c.core_exact && d - radius < hit {
+                    return Verdict::Colliding;
+                }
+                all_clear &= d - rc > m;
+            }
+            sep(all_clear)
+        }
+        PlacedCore::Obb {
+            center: c2,
+            half: h2,
+            ..
+        } => {
+            if h2.min() > 0.0 && box_point_dist(&rot.tr_mul(&(c2 - center)), half) < hit {
+                return Verdict::Colliding;
+            }
+            sep(cover_gap_ok(c, core, other, m))
+        }
+        PlacedCore::Hull { .. } => sep(cover_gap_ok(c, core, other, m)),
     }
 }
 

@@ -12,7 +12,7 @@ pub mod world;
 pub use checker::{
     ArmChecker, CheckerOptions, CollisionPair, DEFAULT_RESOLUTION, EnvSource, PartSource,
 };
-pub use collider::{Collider, FAST_PATH_EPSILON};
+pub use collider::{COLLISION_TOLERANCE, Collider, FAST_PATH_EPSILON};
 pub use error::{Error, Result};
 pub use robot::{RobotCollider, RobotPart};
 pub use rules::{SWEPT_HEIGHT, SweptBox, TaskRules, ToolModel};
