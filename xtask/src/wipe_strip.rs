@@ -51,6 +51,18 @@ pub struct Args {
     /// Write a CSV trace (t, phase, mode, F_n, F_ref, pad error in the plane, mm) here.
     #[arg(long)]
     trace: Option<PathBuf>,
+    /// Compensator gains from the inertia rule (K_i + 4) T / M_ii(q0) = this margin
+    /// (documented bound 0.5); 0 keeps the documented 6-DoF values [60, 60, 40, 20, 20, 20].
+    #[arg(long, default_value_t = 0.15)]
+    icc_margin: f64,
+    /// Bandwidth of the nominal joint PD (rad/s): K_p,i = w^2 M_ii(q0), K_v,i = 2 w M_ii(q0).
+    /// control.md's 30 rad/s leaves ~1.0 mm RMS of tangential deflection under the pad's
+    /// 3 N of friction (NRIC feeds the measured force into the nominal model); 40 halves it.
+    #[arg(long, default_value_t = 40.0)]
+    joint_w: f64,
+    /// Add M_n qdd_d to the nominal joint PD (eq. 1 feed-forward; off in control.md).
+    #[arg(long)]
+    feedforward: bool,
     /// Seed of the sensor noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -386,7 +398,16 @@ pub fn run(args: Args) -> Result<()> {
         .iter()
         .position(|p| *p == Phase::Wipe)
         .map_or(q0.clone(), |k| plan.q[k].clone());
-    let ccfg = NricConfig::for_model(&model, &q_wipe0, pad_link)?;
+    let mut ccfg = NricConfig::for_model(&model, &q_wipe0, pad_link)?;
+    if args.icc_margin > 0.0 {
+        let mut m = nalgebra::DMatrix::zeros(dof, dof);
+        tamp_core::Dynamics::mass_matrix(&model, &q_wipe0, &mut m)?;
+        let diag: Vec<f64> = (0..dof).map(|i| m[(i, i)]).collect();
+        ccfg.icc = nric_control::IccGains::from_inertia(&diag, DT, args.icc_margin);
+    }
+    ccfg.joint = nric_control::JointGains::for_model(&model, &q_wipe0, args.joint_w, 1.0)?;
+    ccfg.feedforward = args.feedforward;
+    let icc_k = ccfg.icc.k.clone();
     let mut ctrl = NricController::new(model.clone(), ccfg)?;
     ctrl.reset(&q0, &vec![0.0; dof])?;
 
@@ -511,7 +532,7 @@ pub fn run(args: Args) -> Result<()> {
         "config": {
             "force_n": args.force, "speed_m_s": args.speed, "sponge_n_m": args.stiffness,
             "controller_designed_for_n_m": K_DESIGN, "plant_mass_scale": 1.0 + args.mass_error,
-            "ft_noise_n": args.ft_noise, "dynamics_every_substeps": args.dynamics_every, "seed": args.seed, "control_hz": 1.0 / DT, "plant_hz": 5000.0,
+            "ft_noise_n": args.ft_noise, "icc_margin": args.icc_margin, "joint_w": args.joint_w, "feedforward": args.feedforward, "icc_k": icc_k, "dynamics_every_substeps": args.dynamics_every, "seed": args.seed, "control_hz": 1.0 / DT, "plant_hz": 5000.0,
             "joint_path": "IK (kin_urdf::IkSolver) at every tick along the strip at the compressed height, not motion-rrt",
             "compressed_height_m": z_c, "robot": spec.name, "tool_link": spec.tool_link,
         },

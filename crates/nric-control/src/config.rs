@@ -56,6 +56,11 @@ pub struct ForceGains {
     pub contact_threshold: f64,
     /// Time (s) over which the hierarchy is blended in at touch-down and out at lift-off.
     pub blend_time: f64,
+    /// Contact stiffness the loop is designed for (N/m); with it the damping acts on
+    /// `pd_1 + dF_ref/dt / K_env`, so that a ramping reference is followed without the
+    /// lag of a type-1 loop (`K_d de_f` with `de_f` including the reference's rate).
+    /// 0 leaves the damping on `pd_1` alone.
+    pub k_env: f64,
 }
 
 impl ForceGains {
@@ -71,6 +76,7 @@ impl ForceGains {
             integral_limit: 5.0,
             contact_threshold: 1.0,
             blend_time: 0.05,
+            k_env,
         }
     }
 }
@@ -211,6 +217,7 @@ impl NricConfig {
             ("force.integral_limit", f.integral_limit),
             ("force.contact_threshold", f.contact_threshold),
             ("force.blend_time", f.blend_time),
+            ("force.k_env", f.k_env),
             ("icc.inv_gamma2", self.icc.inv_gamma2),
             ("icc.kp", self.icc.kp),
             ("icc.ki", self.icc.ki),

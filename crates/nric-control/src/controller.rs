@@ -56,6 +56,7 @@ pub struct NricController<D: Dynamics> {
     icc_int: DVector<f64>,
     force_int: f64,
     force_ref: f64,
+    force_ref_rate: f64,
     alpha: f64,
     normal: Vector3<f64>,
     mode: Mode,
@@ -98,6 +99,7 @@ impl<D: Dynamics> NricController<D> {
             icc_int: v(),
             force_int: 0.0,
             force_ref: 0.0,
+            force_ref_rate: 0.0,
             alpha: 0.0,
             normal: Vector3::z(),
             mode: Mode::Free,
@@ -166,6 +168,18 @@ impl<D: Dynamics> NricController<D> {
 
     /// The mode machine: decides mode, blend weight and force reference for this tick.
     fn update_mode(&mut self, dt: f64, force_normal: f64, target: Option<f64>) {
+        let before = self.force_ref;
+        self.update_mode_inner(dt, force_normal, target);
+        // the reference's rate, for the damping feed-forward (none across a touch-down)
+        self.force_ref_rate =
+            if self.mode == Mode::Contact && self.alpha <= dt / self.cfg.force.blend_time {
+                0.0
+            } else {
+                (self.force_ref - before) / dt
+            };
+    }
+
+    fn update_mode_inner(&mut self, dt: f64, force_normal: f64, target: Option<f64>) {
         let fc = &self.cfg.force;
         let blend = dt / fc.blend_time;
         let slew = fc.ramp_rate * dt;
@@ -324,7 +338,12 @@ impl<D: Dynamics> Controller for NricController<D> {
                 0.0
             };
             let integ = (self.force_int + e_f * dt).clamp(-lim, lim);
-            let pdd1 = -(fc.kp * e_f + fc.ki * integ) - fc.damping * pd1;
+            let pd1_ref = if fc.k_env > 0.0 {
+                -self.force_ref_rate / fc.k_env
+            } else {
+                0.0
+            };
+            let pdd1 = -(fc.kp * e_f + fc.ki * integ) - fc.damping * (pd1 - pd1_ref);
             combine_in_place(
                 &self.chol,
                 &self.j1,

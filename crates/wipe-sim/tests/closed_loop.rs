@@ -226,3 +226,60 @@ fn an_unstable_compensator_stops_the_simulation_with_a_typed_error() {
         "{err}"
     );
 }
+
+/// Largest `|F - F_ref|` (N) from touch-down until 1 s later, for a 1.5 kg vertical
+/// axis pressing on the design sponge (ideal sensor), with or without the damping's
+/// reference-rate feed-forward.
+fn ramp_error(feed_forward: bool) -> f64 {
+    let nominal = Gantry::pressed_mass(1.5);
+    let real = MassScaled::new(nominal.clone(), 1.1);
+    let pad = PadContact::grid(nominal.pad_link(), 0.02, 0.02, 3, 3);
+    let q0 = [0.003];
+    let plant = ArmPlant::new(
+        real,
+        PlantConfig::new(1),
+        Some(pad),
+        Surface::horizontal(0.0),
+        &q0,
+    )
+    .unwrap();
+    let mut bed = Testbed::new(plant, FtSensor::ideal(), None);
+    let mut ccfg = NricConfig::for_model(&nominal, &q0, nominal.pad_link()).unwrap();
+    ccfg.icc = IccGains::from_inertia(&[1.5], DT, 0.15);
+    if !feed_forward {
+        ccfg.force.k_env = 0.0;
+    }
+    let mut ctrl = NricController::new(nominal, ccfg).unwrap();
+    let (mut worst, mut t_touch): (f64, Option<usize>) = (0.0, None);
+    for i in 0..2000 {
+        let s = (i as f64 * DT / 0.5).min(1.0);
+        let q = [q0[0] + (-0.002 - q0[0]) * s];
+        let r = Reference {
+            q: &q,
+            qd: &[0.0],
+            qdd: &[0.0],
+            force: Some(task(10.0)),
+        };
+        let rec = bed.tick(&mut ctrl, &r, DT).unwrap();
+        let info = ctrl.info();
+        if info.mode == Mode::Contact && t_touch.is_none() {
+            t_touch = Some(i);
+        }
+        if t_touch.is_some_and(|t0| i > t0 + 60 && i < t0 + 1000) {
+            worst = worst.max((rec.normal_force - info.force_ref).abs());
+        }
+    }
+    worst
+}
+
+#[test]
+fn the_force_follows_its_ramp_without_lag_or_overshoot() {
+    let with = ramp_error(true);
+    let without = ramp_error(false);
+    eprintln!("ramp error: with {with} N, without {without} N");
+    assert!(with < 0.35, "with feed-forward: {with} N");
+    assert!(
+        with < 0.5 * without,
+        "feed-forward {with} N vs none {without} N"
+    );
+}
