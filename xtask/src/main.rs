@@ -6,7 +6,9 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
 mod bench_mbm;
+mod bench_plan;
 mod kin;
+mod testbed;
 mod train_svm;
 mod wipe_strip;
 
@@ -26,6 +28,8 @@ enum Command {
     BenchMbm(bench_mbm::Args),
     /// Label reachability data by planning, train the per-robot SVMs, print Table 1.
     TrainSvm(train_svm::Args),
+    /// Plan whole clear-and-wipe jobs with and without feasibility prediction: Table 2.
+    BenchPlan(bench_plan::Args),
     /// Simulate the Indy7 wiping one strip under NRIC force control; figures as JSON, force plot as SVG.
     WipeStrip(wipe_strip::Args),
 }
@@ -42,6 +46,7 @@ fn main() -> Result<()> {
         Command::Kin(args) => kin::run(args),
         Command::BenchMbm(args) => bench_mbm::run(args),
         Command::TrainSvm(args) => train_svm::run(args),
+        Command::BenchPlan(args) => bench_plan::run(args),
         Command::WipeStrip(args) => wipe_strip::run(args),
     }
 }

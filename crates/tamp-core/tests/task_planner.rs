@@ -29,11 +29,12 @@ fn plan(
         base: spec.arms[ArmId::Wiper.index()].base,
     };
     let planner = TaskPlanner::new(spec, [arm, arm], &world, &strip, &TrapezoidTimer, config);
-    let mut motion = StraightLinePlanner {
+    let mut wiper = StraightLinePlanner {
         limits: flyer.joint_limits().to_vec(),
     };
+    let mut gripper = wiper.clone();
     let mut rng = Pcg64Mcg::seed_from_u64(seed);
-    let result = planner.plan(&mut motion, &mut rng);
+    let result = planner.plan(&mut [&mut wiper, &mut gripper], &mut rng);
     if let Ok(p) = &result {
         assert_eq!(planner.validate_plan(p), Ok(()), "plan re-validation");
     }
@@ -47,8 +48,11 @@ fn check_plan(plan: &TaskPlan, world: &DoubleWorld) {
     for step in &plan.steps {
         match &step.transition {
             Transition::Wipe { strip, .. } => {
+                // obstacles only: the gripper parked at home is out of the way
+                let mut parked = state.clone();
+                parked.arms[1] = world.spec.arms[1].home.clone();
                 assert!(
-                    world.strip_clear(&state, *strip, 0.05),
+                    world.strip_clear(&parked, *strip, 0.05),
                     "wiped a blocked strip"
                 );
             }
@@ -116,15 +120,15 @@ fn the_same_seed_gives_the_same_plan() {
 }
 
 #[test]
-fn without_rules_the_job_is_still_solved_but_with_more_motion_plans() {
+fn without_rules_the_job_is_still_solved_but_more_motion_plans_fail() {
     let spec = double_spec(&[("A1", [0.05, 0.05, 0.05], 0.0, 0.0)]);
     let mut with = 0;
     let mut without = 0;
-    for seed in 0..5 {
+    for seed in 0..10 {
         let (a, world) = plan(&spec, TaskPlannerConfig::default(), seed);
         let a = a.expect("plan with rules");
         check_plan(&a, &world);
-        with += a.stats.motion_plans;
+        with += a.stats.motion_plans - a.stats.motion_successes;
         let cfg = TaskPlannerConfig {
             rules: RuleSwitches::NONE,
             ..Default::default()
@@ -132,12 +136,12 @@ fn without_rules_the_job_is_still_solved_but_with_more_motion_plans() {
         let (b, world) = plan(&spec, cfg, seed);
         let b = b.expect("plan without rules");
         check_plan(&b, &world);
-        without += b.stats.motion_plans;
+        without += b.stats.motion_plans - b.stats.motion_successes;
         assert_eq!(b.stats.swept_box.runs, 0);
     }
     assert!(
-        without > with,
-        "rules should save motion plans: {with} vs {without}"
+        without > 2 * with,
+        "rules should save failed motion plans: {with} vs {without}"
     );
 }
 

@@ -26,7 +26,8 @@ pub enum SceneTaskError {
 impl TaskSpec {
     /// The job of `scene` with the given obstacles: the surface's top face, the region's
     /// strips, the wiper and gripper arms with their bases and homes, the default grasp
-    /// rules, a 3 cm hover and the paper's 5 cm swept box.
+    /// rules, a 3 cm hover, the paper's 5 cm swept box and a 5 cm straight approach to
+    /// every grasp (and retreat from every place).
     pub fn from_scene(scene: &Scene, obstacles: Vec<ObstacleSpec>) -> Result<Self, SceneTaskError> {
         let arm = |role: RobotRole, name: &'static str| {
             let r = scene
@@ -62,6 +63,7 @@ impl TaskSpec {
             grasp: Default::default(),
             hover: 0.03,
             swept_height: 0.05,
+            approach: 0.05,
         })
     }
 }

@@ -19,6 +19,16 @@ pub trait TaskGeometry: Send + Sync {
         state: &TaskState,
         arm: ArmId,
     ) -> Box<dyn MotionValidator + 'a>;
+    /// A validator for the short straight motions that bring the tool into contact with
+    /// obstacle `obstacle` or take it away (the approach to a grasp, the retreat after a
+    /// place): that obstacle may touch the tool within the tool's collision margin;
+    /// everything else is checked as by [`TaskGeometry::motion_validator`].
+    fn contact_validator<'a>(
+        &'a self,
+        state: &TaskState,
+        arm: ArmId,
+        obstacle: usize,
+    ) -> Box<dyn MotionValidator + 'a>;
     /// Object rule for a place: obstacle `obstacle` at world pose `pose` is clear of the
     /// other obstacles and lies wholly on the surface.
     fn place_clear(&self, state: &TaskState, obstacle: usize, pose: &Pose) -> bool;
@@ -29,7 +39,8 @@ pub trait TaskGeometry: Send + Sync {
     /// every obstacle.
     fn wiper_clear(&self, state: &TaskState, tool: &Pose) -> bool;
     /// Swept-box rule for a wipe: the box over strip `strip`, `height` tall, is clear
-    /// of every resting obstacle.
+    /// of every resting obstacle, and the gripper arm (with what it holds) keeps out of
+    /// the space the wiper needs above the strip.
     fn strip_clear(&self, state: &TaskState, strip: usize, height: f64) -> bool;
     /// Swept-box rule for a place: obstacle `obstacle` at world pose `pose` stays out of
     /// the box over strip `strip`, `height` tall.

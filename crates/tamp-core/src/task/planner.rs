@@ -149,6 +149,16 @@ pub enum SegmentKind {
         /// The held obstacle.
         obstacle: usize,
     },
+    /// The gripper's straight approach to a grasp of `obstacle`.
+    Reach {
+        /// The obstacle about to be grasped.
+        obstacle: usize,
+    },
+    /// The gripper's straight retreat after placing `obstacle`.
+    Release {
+        /// The obstacle just placed.
+        obstacle: usize,
+    },
     /// The wiper descends from hover onto the start of `strip`.
     Approach {
         /// The strip.
@@ -348,10 +358,11 @@ impl<'a> TaskPlanner<'a> {
         s
     }
 
-    /// Plans the whole job, drawing every random choice from `rng`.
+    /// Plans the whole job with a free-motion planner per arm (indexed by
+    /// [`ArmId::index`]), drawing every random choice from `rng`.
     pub fn plan(
         &self,
-        motion: &mut dyn MotionPlanner,
+        motion: &mut [&mut dyn MotionPlanner; 2],
         rng: &mut dyn Rng,
     ) -> Result<TaskPlan, TaskError> {
         let start = Instant::now();
@@ -434,7 +445,8 @@ impl<'a> TaskPlanner<'a> {
             }
             stats.motion_plans += 1;
             let t0 = Instant::now();
-            let result = self.plan_transition(&parent, &transition, motion, rng, deadline);
+            let arm_planner = &mut *motion[transition.arm().index()];
+            let result = self.plan_transition(&parent, &transition, arm_planner, rng, deadline);
             stats.motion_time += t0.elapsed();
             let Some(step) = result else {
                 continue;
@@ -613,6 +625,11 @@ impl<'a> TaskPlanner<'a> {
             Translation3::new(x, y, self.spec.surface.height() + half),
             r,
         )
+    }
+
+    /// `pose` moved back along its own z axis by the approach distance.
+    fn backed_off(&self, pose: &Pose) -> Pose {
+        pose * Translation3::new(0.0, 0.0, -self.spec.approach)
     }
 
     fn hover(&self, pose: &Pose) -> Pose {
@@ -873,11 +890,25 @@ impl<'a> TaskPlanner<'a> {
                 next.arms[arm.index()] = home;
             }
             Transition::Grasp { obstacle, params } => {
+                // free motion to the pre-grasp pose, then the straight approach
                 let target = self.targets(state, t).into_iter().next()?;
-                let goals = self.ik_goals(arm, &target, &start, &*validator, rng);
+                let pre = self.backed_off(&target);
+                let goals = self.ik_goals(arm, &pre, &start, &*validator, rng);
                 let path = self.free_motion(&start, goals, &*validator, motion, rng, deadline)?;
-                let q_end = path.last()?.clone();
+                let q_pre = path.last()?.clone();
                 segments.push(self.segment(arm, SegmentKind::Transit, path));
+                let contact = self.geometry.contact_validator(state, arm, *obstacle);
+                let q_end = self.ik_near(arm, &target, &q_pre, &*contact, rng)?;
+                if !contact.check_motion(&q_pre, &q_end).is_valid() {
+                    return None;
+                }
+                segments.push(self.segment(
+                    arm,
+                    SegmentKind::Reach {
+                        obstacle: *obstacle,
+                    },
+                    vec![q_pre, q_end.clone()],
+                ));
                 let ObstacleState::Resting { pose } = &state.obstacles[*obstacle] else {
                     return None;
                 };
@@ -897,7 +928,7 @@ impl<'a> TaskPlanner<'a> {
                 let target = self.targets(state, t).into_iter().next()?;
                 let goals = self.ik_goals(arm, &target, &start, &*validator, rng);
                 let path = self.free_motion(&start, goals, &*validator, motion, rng, deadline)?;
-                let q_end = path.last()?.clone();
+                let q_place = path.last()?.clone();
                 segments.push(self.segment(
                     arm,
                     SegmentKind::Transfer {
@@ -908,7 +939,22 @@ impl<'a> TaskPlanner<'a> {
                 next.obstacles[*obstacle] = ObstacleState::Resting {
                     pose: self.place_pose(*obstacle, *x, *y, *yaw),
                 };
-                next.arms[arm.index()] = q_end;
+                // release, then back off straight along the tool axis
+                next.arms[arm.index()] = q_place.clone();
+                let contact = self.geometry.contact_validator(&next, arm, *obstacle);
+                let q_back =
+                    self.ik_near(arm, &self.backed_off(&target), &q_place, &*contact, rng)?;
+                if !contact.check_motion(&q_place, &q_back).is_valid() {
+                    return None;
+                }
+                segments.push(self.segment(
+                    arm,
+                    SegmentKind::Release {
+                        obstacle: *obstacle,
+                    },
+                    vec![q_place, q_back.clone()],
+                ));
+                next.arms[arm.index()] = q_back;
             }
             Transition::Wipe { strip, .. } => {
                 let targets = self.targets(state, t);
@@ -986,12 +1032,20 @@ impl<'a> TaskPlanner<'a> {
     pub fn validate_plan(&self, plan: &TaskPlan) -> Result<(), (usize, usize)> {
         let mut state = plan.initial.clone();
         for (i, step) in plan.steps.iter().enumerate() {
+            let mut at: Option<&[f64]> = None;
             for (j, seg) in step.segments.iter().enumerate() {
-                let v = self.geometry.motion_validator(&state, seg.arm);
-                let ok = seg
-                    .path
-                    .first()
-                    .is_some_and(|q| dist(q, state.arm(seg.arm)) < 1e-9 || j > 0)
+                let v = match seg.kind {
+                    SegmentKind::Reach { obstacle } => {
+                        self.geometry.contact_validator(&state, seg.arm, obstacle)
+                    }
+                    SegmentKind::Release { obstacle } => {
+                        self.geometry
+                            .contact_validator(&step.state, seg.arm, obstacle)
+                    }
+                    _ => self.geometry.motion_validator(&state, seg.arm),
+                };
+                let from = at.unwrap_or(state.arm(seg.arm));
+                let ok = seg.path.first().is_some_and(|q| dist(q, from) < 1e-9)
                     && seg
                         .path
                         .windows(2)
@@ -999,6 +1053,7 @@ impl<'a> TaskPlanner<'a> {
                 if !ok {
                     return Err((i, j));
                 }
+                at = seg.path.last().map(Vec::as_slice);
             }
             state = step.state.clone();
         }

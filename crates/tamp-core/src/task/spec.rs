@@ -150,6 +150,9 @@ pub struct TaskSpec {
     pub hover: f64,
     /// Height of the swept box above each strip (paper: 5 cm).
     pub swept_height: f64,
+    /// Length of the straight approach to a grasp and of the retreat after a place,
+    /// along the tool axis (m).
+    pub approach: f64,
 }
 
 impl TaskSpec {
@@ -205,6 +208,7 @@ impl TaskSpec {
         }
         positive("hover", self.hover)?;
         positive("swept_height", self.swept_height)?;
+        positive("approach", self.approach)?;
         for arm in &self.arms {
             for (k, q) in arm.home.iter().enumerate() {
                 finite(&format!("{}.home[{k}]", arm.name), *q)?;

@@ -137,7 +137,11 @@ impl InverseKinematics for FreeFlyer {
     }
 }
 
-/// The double's world: arms are their tool points, obstacles are discs on the surface.
+/// Radius of the double's wiper pad, seen from above (m): half a strip's width.
+pub const WIPER_RADIUS: f64 = 0.05;
+
+/// The double's world: arms are their tool points (the wiper a disc of
+/// [`WIPER_RADIUS`]), obstacles are discs on the surface.
 #[derive(Debug, Clone)]
 pub struct DoubleWorld {
     /// The job.
@@ -197,6 +201,7 @@ pub fn double_spec(obstacles: &[(&str, [f64; 3], f64, f64)]) -> TaskSpec {
         grasp: Default::default(),
         hover: 0.03,
         swept_height: 0.05,
+        approach: 0.05,
     }
 }
 
@@ -266,7 +271,7 @@ impl StateValidator for DoubleValidator<'_> {
             // the wiper may not run into an obstacle
             for (c, r, top) in &self.discs {
                 let off = Vector3::new(p.x - c.x, p.y - c.y, 0.0).norm();
-                if off < *r + 0.02 && p.z < *top {
+                if off < *r + WIPER_RADIUS && p.z < *top {
                     return false;
                 }
             }
@@ -325,6 +330,15 @@ impl TaskGeometry for DoubleWorld {
             discs,
         })
     }
+    fn contact_validator<'a>(
+        &'a self,
+        state: &TaskState,
+        arm: ArmId,
+        _obstacle: usize,
+    ) -> Box<dyn MotionValidator + 'a> {
+        // the double's tool is a point: it touches nothing
+        self.motion_validator(state, arm)
+    }
     fn place_clear(&self, state: &TaskState, obstacle: usize, pose: &Pose) -> bool {
         let c: Point3<f64> = pose.translation.vector.into();
         let r = self.footprint_radius(obstacle);
@@ -348,13 +362,19 @@ impl TaskGeometry for DoubleWorld {
     fn wiper_clear(&self, state: &TaskState, tool: &Pose) -> bool {
         let p: Point3<f64> = tool.translation.vector.into();
         self.resting(state).iter().all(|(i, c)| {
-            Vector3::new(p.x - c.x, p.y - c.y, 0.0).norm() > self.footprint_radius(*i) + 0.02
+            Vector3::new(p.x - c.x, p.y - c.y, 0.0).norm()
+                > self.footprint_radius(*i) + WIPER_RADIUS
         })
     }
     fn strip_clear(&self, state: &TaskState, strip: usize, _height: f64) -> bool {
-        self.resting(state)
-            .iter()
-            .all(|(i, c)| !self.disc_on_strip(strip, c, self.footprint_radius(*i)))
+        let gripper = self.tool_point(ArmId::Gripper, state.arm(ArmId::Gripper));
+        let gripper_clear =
+            gripper.z > 0.3 || !self.disc_on_strip(strip, &gripper, self.arm_clearance);
+        gripper_clear
+            && self
+                .resting(state)
+                .iter()
+                .all(|(i, c)| !self.disc_on_strip(strip, c, self.footprint_radius(*i)))
     }
     fn obstacle_clear_of_strip(
         &self,

@@ -1,0 +1,293 @@
+//! `cargo xtask bench-plan`: the paper's Table 2 on the test bed. For each obstacle
+//! count and each prediction setting, whole clear-and-wipe jobs are planned on seeded
+//! random scenes (the same scenes with and without prediction) and the planning time,
+//! success rate, motion plans tried and rule prunes are reported.
+
+use crate::testbed::Testbed;
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use motion_rrt::{RrtConnect, RrtConnectConfig};
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::time::Duration;
+use tamp_core::planning::BoxSampler;
+use tamp_core::task::{
+    ArmId, RuleSwitches, TaskPlanner, TaskPlannerConfig, TaskSpec, TrapezoidTimer, random_obstacles,
+};
+use tamp_core::{Kinematics, MotionPlanner};
+
+/// Arguments of `cargo xtask bench-plan`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Jobs per row.
+    #[arg(long, default_value_t = 10)]
+    pub trials: usize,
+    /// Obstacle counts: 0, 1 (1 A), 2 (1 A + 1 B), 3 (2 A + 1 B); larger counts mix
+    /// A and B two to one.
+    #[arg(long, value_delimiter = ',', default_value = "0,1,2,3")]
+    pub obstacles: Vec<u32>,
+    /// Prediction settings to run: on (every feasibility rule), off (none).
+    #[arg(long, value_delimiter = ',', default_value = "on,off")]
+    pub prediction: Vec<String>,
+    /// Seed of the scenes and the planner.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Whole-job timeout (s).
+    #[arg(long, default_value_t = 10.0)]
+    pub timeout: f64,
+    /// Scene file.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Folder of the reachability models.
+    #[arg(long)]
+    pub models: Option<PathBuf>,
+    /// Write the table as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Print one line per job.
+    #[arg(long)]
+    pub verbose: bool,
+}
+
+/// One row of the table.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    /// Obstacles in all.
+    pub obstacles: u32,
+    /// Cubes (A).
+    pub a: u32,
+    /// Boxes (B).
+    pub b: u32,
+    /// Prediction on.
+    pub prediction: bool,
+    /// Jobs planned.
+    pub trials: usize,
+    /// Fraction solved (0..1).
+    pub success: f64,
+    /// Planning time of the solved jobs (s).
+    pub time_s_min: f64,
+    /// Mean planning time of the solved jobs (s).
+    pub time_s_mean: f64,
+    /// Largest planning time of the solved jobs (s).
+    pub time_s_max: f64,
+    /// Mean motion plans tried per job.
+    pub motion_plans: f64,
+    /// Mean prunes per job: swept box, object / tool, robot scope.
+    pub prunes: [f64; 3],
+}
+
+/// Obstacle mix for a count: (A, B).
+pub fn mix(n: u32) -> (u32, u32) {
+    match n {
+        0 => (0, 0),
+        1 => (1, 0),
+        2 => (1, 1),
+        3 => (2, 1),
+        n => (n - n / 3, n / 3),
+    }
+}
+
+/// The free-motion planners of both arms.
+pub fn motion_planners(bed: &Testbed) -> Result<[RrtConnect<BoxSampler>; 2]> {
+    let make = |id: ArmId| -> Result<RrtConnect<BoxSampler>> {
+        let limits = bed.arm(id).model.joint_limits().to_vec();
+        Ok(RrtConnect::new(
+            BoxSampler::new(limits),
+            RrtConnectConfig::default(),
+        )?)
+    };
+    Ok([make(ArmId::Wiper)?, make(ArmId::Gripper)?])
+}
+
+/// Runs the command.
+pub fn run(args: Args) -> Result<()> {
+    let root = crate::repo_root();
+    let scene = args
+        .scene
+        .unwrap_or_else(|| root.join("assets/scenes/testbed.toml"));
+    let models = args.models.unwrap_or_else(|| root.join("assets/models"));
+    let bed = Testbed::load(&scene, &models)?;
+    if !(args.timeout > 0.0 && args.timeout.is_finite()) {
+        bail!("--timeout must be a positive number of seconds");
+    }
+    let mut settings = Vec::new();
+    for p in &args.prediction {
+        match p.as_str() {
+            "on" => settings.push(true),
+            "off" => settings.push(false),
+            other => bail!("--prediction takes on and/or off, not `{other}`"),
+        }
+    }
+    if settings.contains(&true) && bed.arms.iter().any(|a| a.predictor.is_none()) {
+        eprintln!(
+            "note: no reachability model in {} for some arm: its robot-scope rule is off",
+            models.display()
+        );
+    }
+    let total = (args.obstacles.len() * settings.len() * args.trials) as u64;
+    let bar = ProgressBar::new(total).with_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} jobs {msg} [{elapsed}]")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let strip = bed.strip_planner();
+    let mut rows = Vec::new();
+    for &n in &args.obstacles {
+        let (a, b) = mix(n);
+        for &prediction in &settings {
+            bar.set_message(format!(
+                "{n} obstacles, prediction {}",
+                if prediction { "on" } else { "off" }
+            ));
+            let mut times = Vec::new();
+            let mut plans = 0u64;
+            let mut prunes = [0u64; 3];
+            for t in 0..args.trials {
+                let scene_seed = args.seed ^ (u64::from(n) << 32) ^ t as u64;
+                let mut srng = Pcg64Mcg::seed_from_u64(scene_seed);
+                let obstacles = random_obstacles(&bed.scene, &[("A", a), ("B", b)], &mut srng)
+                    .with_context(|| format!("placing {n} obstacles"))?;
+                let spec = TaskSpec::from_scene(&bed.scene, obstacles)?;
+                let geometry = bed.geometry(&spec)?;
+                let config = TaskPlannerConfig {
+                    timeout: Duration::from_secs_f64(args.timeout),
+                    rules: if prediction {
+                        RuleSwitches::ALL
+                    } else {
+                        RuleSwitches::NONE
+                    },
+                    ..Default::default()
+                };
+                let planner = TaskPlanner::new(
+                    &spec,
+                    bed.arm_models(prediction),
+                    &geometry,
+                    &strip,
+                    &TrapezoidTimer,
+                    config,
+                );
+                let [mut w, mut g] = motion_planners(&bed)?;
+                let mut motions: [&mut dyn MotionPlanner; 2] = [&mut w, &mut g];
+                let mut rng =
+                    Pcg64Mcg::seed_from_u64(scene_seed.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+                let (stats, ok) = match planner.plan(&mut motions, &mut rng) {
+                    Ok(plan) => {
+                        if let Err((i, j)) = planner.validate_plan(&plan) {
+                            bail!(
+                                "job {t} with {n} obstacles: segment {j} of step {i} fails re-validation"
+                            );
+                        }
+                        (plan.stats, true)
+                    }
+                    Err(tamp_core::task::TaskError::Timeout { stats, cause }) => {
+                        if args.verbose {
+                            bar.println(format!("job {t} ({n} obstacles): no plan: {cause}"));
+                        }
+                        (*stats, false)
+                    }
+                    Err(e) => {
+                        bar.println(format!("job {t} ({n} obstacles): {e}"));
+                        bar.inc(1);
+                        continue;
+                    }
+                };
+                if ok {
+                    times.push(stats.time.as_secs_f64());
+                }
+                if args.verbose {
+                    bar.println(format!(
+                        "job {t} ({n} obstacles): {} in {:.3} s, {} motion plans ({} found), {} nodes",
+                        if ok { "solved" } else { "failed" },
+                        stats.time.as_secs_f64(),
+                        stats.motion_plans,
+                        stats.motion_successes,
+                        stats.nodes
+                    ));
+                }
+                plans += stats.motion_plans;
+                prunes[0] += stats.swept_box.prunes;
+                prunes[1] += stats.object_tool.prunes;
+                prunes[2] += stats.robot_scope.prunes;
+                bar.inc(1);
+            }
+            let k = args.trials.max(1) as f64;
+            let (lo, mean, hi) = summary(&times);
+            rows.push(Row {
+                obstacles: n,
+                a,
+                b,
+                prediction,
+                trials: args.trials,
+                success: times.len() as f64 / k,
+                time_s_min: lo,
+                time_s_mean: mean,
+                time_s_max: hi,
+                motion_plans: plans as f64 / k,
+                prunes: prunes.map(|p| p as f64 / k),
+            });
+        }
+    }
+    bar.finish_and_clear();
+    print_table(&rows);
+    if let Some(path) = args.json {
+        let text = serde_json::to_string_pretty(&serde_json::json!({ "rows": rows }))?;
+        std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn summary(v: &[f64]) -> (f64, f64, f64) {
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (lo, v.iter().sum::<f64>() / v.len() as f64, hi)
+}
+
+fn print_table(rows: &[Row]) {
+    println!(
+        "{:>10} {:>6} {:>10} {:>8} {:>9} {:>9} {:>9} {:>8} {:>22}",
+        "obstacles",
+        "(A,B)",
+        "prediction",
+        "success",
+        "min s",
+        "mean s",
+        "max s",
+        "motions",
+        "prunes swept/obj/robot"
+    );
+    for r in rows {
+        println!(
+            "{:>10} {:>6} {:>10} {:>7.0}% {:>9.3} {:>9.3} {:>9.3} {:>8.1} {:>8.1}/{:.1}/{:.1}",
+            r.obstacles,
+            format!("({},{})", r.a, r.b),
+            if r.prediction { "yes" } else { "no" },
+            100.0 * r.success,
+            r.time_s_min,
+            r.time_s_mean,
+            r.time_s_max,
+            r.motion_plans,
+            r.prunes[0],
+            r.prunes[1],
+            r.prunes[2],
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::mix;
+
+    #[test]
+    fn obstacle_mixes_follow_the_paper_then_two_to_one() {
+        assert_eq!(mix(0), (0, 0));
+        assert_eq!(mix(1), (1, 0));
+        assert_eq!(mix(2), (1, 1));
+        assert_eq!(mix(3), (2, 1));
+        assert_eq!(mix(6), (4, 2));
+        assert_eq!(mix(10), (7, 3));
+    }
+}

@@ -1,0 +1,527 @@
+//! The test bed wired from the project's crates: the robot models (kin-urdf), the
+//! collision world and rules (geom-gjk), the planners (motion-rrt) and the reachability
+//! predictors (feasibility-svm), offered to the task planner (tamp-core) through its
+//! interfaces. `bench-plan` and `eval-wipe` share it.
+//!
+//! Two contact allowances, both documented where they are used:
+//! - obstacles are modelled [`OBSTACLE_SHRINK`] smaller on every side than they are, so
+//!   an obstacle resting on the surface (or one the gripper lifts off it) does not count
+//!   as touching it;
+//! - the wiper's validators see the surface [`PAD_ALLOWANCE`] lower than it is, so the
+//!   pad may touch it while wiping (its contact face has no collision margin); every
+//!   other part of the wiper arm keeps its 5 mm margin less this allowance.
+
+use anyhow::{Context, Result, anyhow};
+use feasibility_svm::ReachPredictor;
+use geom_gjk::{
+    ArmChecker, CheckerOptions, CollisionWorld, ObjectId, RobotCollider, RobotId, SweptBox,
+    TaskRules, ToolModel,
+};
+use kin_urdf::{IkConfig, IkSolver, RobotModel};
+use motion_rrt::{StripConfig, StripPlanner as LinePlanner, ToolLineConstraint};
+use nalgebra::Vector3;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use tamp_core::planning::{MotionCheck, MotionValidator, PlanError, StateValidator, Termination};
+use tamp_core::rand::Rng;
+use tamp_core::scene::{RobotRole, Scene};
+use tamp_core::task::{
+    ArmId, ArmModels, ObstacleState, StripPlanner, TaskGeometry, TaskSpec, TaskState,
+};
+use tamp_core::{FeasibilityPredictor, Kinematics, Pose, Shape};
+
+/// How much smaller than the truth obstacles are modelled on every side (m).
+pub const OBSTACLE_SHRINK: f64 = 0.001;
+/// How much lower than the truth the wiper's validators see the surface (m).
+pub const PAD_ALLOWANCE: f64 = 0.003;
+/// How much smaller an obstacle is modelled while the gripper reaches for it or backs
+/// away from it (m): the hand's 5 mm collision margin plus 1 mm, so the fingers and
+/// palm may close in on it as the real hand does.
+pub const CONTACT_SHRINK: f64 = 0.006;
+/// Height above the surface of the space the wiper needs over a strip, which the
+/// gripper arm must keep out of for the strip to be wiped (m).
+pub const WIPER_SPACE_HEIGHT: f64 = 0.25;
+
+/// One arm of the test bed.
+pub struct Arm {
+    /// Scene name of the robot.
+    pub name: String,
+    /// The planning model (the Panda's fingers locked open).
+    pub model: Arc<RobotModel>,
+    /// Its collision model.
+    pub collider: Arc<RobotCollider>,
+    /// IK of the tool link.
+    pub ik: IkSolver<RobotModel>,
+    /// Index of the tool link.
+    pub tool_link: usize,
+    /// Name of the tool link.
+    pub tool_name: String,
+    /// The primitives rigidly attached to the tool (hand and fingers, or the wiper).
+    pub tool: ToolModel,
+    /// Links a held object may touch (the hand and the fingers).
+    pub touch_links: Vec<String>,
+    /// The committed reachability model, when present.
+    pub predictor: Option<ReachPredictor>,
+    /// Base pose in the world.
+    pub base: Pose,
+}
+
+/// The scene with both arms loaded.
+pub struct Testbed {
+    /// The scene file's contents.
+    pub scene: Scene,
+    /// The folder the scene's paths are relative to.
+    pub assets: PathBuf,
+    /// The arms, by [`ArmId::index`].
+    pub arms: [Arm; 2],
+    /// The geometric feasibility rules of the surface and strips.
+    pub rules: TaskRules,
+}
+
+fn load_arm(scene: &Scene, assets: &Path, role: RobotRole, models_dir: &Path) -> Result<Arm> {
+    let spec = scene
+        .robot_with_role(role)
+        .ok_or_else(|| anyhow!("the scene has no robot with role {role:?}"))?;
+    let urdf = spec.urdf_path(assets);
+    let loaded = RobotModel::load(&urdf).with_context(|| format!("loading {}", urdf.display()))?;
+    let locked: Vec<(&str, f64)> = spec
+        .locked_joints
+        .iter()
+        .map(|(k, v)| (k.as_str(), *v))
+        .collect();
+    let mut model = loaded.model.clone();
+    if !locked.is_empty() {
+        model = model
+            .with_locked_joints(&locked)
+            .with_context(|| format!("locking joints of {}", spec.name))?;
+    }
+    if model.dof() != spec.home.len() {
+        return Err(anyhow!(
+            "{}: home has {} values but the planning model has {} joints",
+            spec.name,
+            spec.home.len(),
+            model.dof()
+        ));
+    }
+    let mut geometry = model.geometry();
+    geometry.allowed = loaded.geometry.allowed.clone();
+    let collider = Arc::new(
+        RobotCollider::from_kinematics(model.clone(), &geometry)
+            .with_context(|| format!("collision model of {}", spec.name))?,
+    );
+    let tool_link = model
+        .link_index(&spec.tool_link)
+        .ok_or_else(|| anyhow!("{}: no tool link `{}`", spec.name, spec.tool_link))?;
+    let tool = ToolModel::from_robot(&collider, &spec.tool_link, &spec.home)?;
+    let ik = IkSolver::new(model.clone(), &spec.tool_link, IkConfig::default())?;
+    let touch_links = match role {
+        RobotRole::Gripper => model
+            .link_names()
+            .iter()
+            .filter(|n| n.contains("hand") || n.contains("finger"))
+            .cloned()
+            .collect(),
+        _ => Vec::new(),
+    };
+    let model_file = models_dir.join(format!("{}-reach.json", spec.name));
+    let predictor = match std::fs::read_to_string(&model_file) {
+        Ok(text) => Some(
+            ReachPredictor::from_json(&text)
+                .with_context(|| format!("reading {}", model_file.display()))?,
+        ),
+        Err(_) => None,
+    };
+    Ok(Arm {
+        name: spec.name.clone(),
+        model: Arc::new(model),
+        collider,
+        ik,
+        tool_link,
+        tool_name: spec.tool_link.clone(),
+        tool,
+        touch_links,
+        predictor,
+        base: spec.base_pose(),
+    })
+}
+
+impl Testbed {
+    /// Loads the scene at `scene_path`, the robots it names and the reachability
+    /// models in `models_dir` (`<robot>-reach.json`; an arm without one plans with the
+    /// robot-scope rule off).
+    pub fn load(scene_path: &Path, models_dir: &Path) -> Result<Self> {
+        let scene = Scene::from_file(scene_path)
+            .with_context(|| format!("loading scene {}", scene_path.display()))?;
+        let assets = scene
+            .assets_dir()
+            .ok_or_else(|| anyhow!("cannot tell the assets folder of {}", scene_path.display()))?;
+        let wiper = load_arm(&scene, &assets, RobotRole::Wiper, models_dir)?;
+        let gripper = load_arm(&scene, &assets, RobotRole::Gripper, models_dir)?;
+        let rules = TaskRules::from_scene(&scene)?;
+        Ok(Self {
+            scene,
+            assets,
+            arms: [wiper, gripper],
+            rules,
+        })
+    }
+
+    /// The arm `id`.
+    pub fn arm(&self, id: ArmId) -> &Arm {
+        &self.arms[id.index()]
+    }
+
+    /// The arms as the task planner sees them; `prediction` switches the SVMs on.
+    pub fn arm_models(&self, prediction: bool) -> [ArmModels<'_>; 2] {
+        ArmId::BOTH.map(|id| {
+            let a = self.arm(id);
+            ArmModels {
+                kinematics: a.model.as_ref(),
+                ik: &a.ik,
+                tool_link: a.tool_link,
+                predictor: if prediction {
+                    a.predictor.as_ref().map(|p| p as &dyn FeasibilityPredictor)
+                } else {
+                    None
+                },
+            }
+        })
+    }
+
+    /// The collision side of one job (its obstacles).
+    pub fn geometry(&self, spec: &TaskSpec) -> Result<TestbedGeometry<'_>> {
+        TestbedGeometry::new(self, spec)
+    }
+
+    /// The constrained strip planner of the wiper.
+    pub fn strip_planner(&self) -> StripAdapter {
+        let a = self.arm(ArmId::Wiper);
+        StripAdapter {
+            model: Arc::clone(&a.model),
+            tool_link: a.tool_link,
+            base: a.base,
+            config: StripConfig::default(),
+        }
+    }
+}
+
+/// The collision world of one job: the table, the surface, both arms and the job's
+/// obstacles, as seen by each arm.
+pub struct TestbedGeometry<'a> {
+    bed: &'a Testbed,
+    spec: TaskSpec,
+    /// Worlds by the arm that moves (the wiper's has the surface lowered).
+    worlds: [CollisionWorld; 2],
+    robots: [RobotId; 2],
+    obstacles: Vec<ObjectId>,
+    swept: Vec<SweptBox>,
+    /// Per strip: the gripper arm against the space the wiper needs above it.
+    wiper_space: Vec<ArmChecker>,
+    options: CheckerOptions,
+    gap: f64,
+}
+
+/// The table, the surface (lowered by `surface_drop`), both arms at home and the job's
+/// obstacles, obstacle `i` shrunk by `shrink(i)` on every side.
+fn build_world(
+    bed: &Testbed,
+    spec: &TaskSpec,
+    surface_drop: f64,
+    shrink: impl Fn(usize) -> f64,
+) -> geom_gjk::Result<(CollisionWorld, [RobotId; 2], Vec<ObjectId>)> {
+    let scene = &bed.scene;
+    let mut w = CollisionWorld::new();
+    w.add_static(
+        "table",
+        &Shape::Box {
+            half_extents: scene.table.half_extents(),
+        },
+        scene.table.pose(),
+    )?;
+    let mut surface = scene.surface.pose();
+    surface.translation.z -= surface_drop;
+    w.add_static(
+        "surface",
+        &Shape::Box {
+            half_extents: scene.surface.half_extents(),
+        },
+        surface,
+    )?;
+    let mut ids = Vec::with_capacity(2);
+    for id in ArmId::BOTH {
+        let a = bed.arm(id);
+        ids.push(w.add_robot(
+            &a.name,
+            Arc::clone(&a.collider),
+            a.base,
+            &spec.arms[id.index()].home,
+        )?);
+    }
+    let robots = [ids[0], ids[1]];
+    let mut obstacles = Vec::new();
+    for (i, o) in spec.obstacles.iter().enumerate() {
+        let half = o.size / 2.0 - Vector3::repeat(shrink(i));
+        obstacles.push(w.add_movable(&o.name, &Shape::Box { half_extents: half }, o.initial)?);
+    }
+    Ok((w, robots, obstacles))
+}
+
+impl<'a> TestbedGeometry<'a> {
+    fn new(bed: &'a Testbed, spec: &TaskSpec) -> Result<Self> {
+        let scene = &bed.scene;
+        let (wiper_world, robots, obstacles) =
+            build_world(bed, spec, PAD_ALLOWANCE, |_| OBSTACLE_SHRINK)?;
+        let (gripper_world, _, _) = build_world(bed, spec, 0.0, |_| OBSTACLE_SHRINK)?;
+        let strips = scene.strips();
+        let swept = strips
+            .iter()
+            .map(|s| SweptBox::new(s, spec.swept_height))
+            .collect::<geom_gjk::Result<Vec<_>>>()?;
+        let options = CheckerOptions::default();
+        let gripper = bed.arm(ArmId::Gripper);
+        let mut wiper_space = Vec::new();
+        for s in &strips {
+            let space = SweptBox::new(s, WIPER_SPACE_HEIGHT)?;
+            let mut w = CollisionWorld::new();
+            w.add_static("wiper space", space.collider().shape(), *space.pose())?;
+            let id = w.add_robot(
+                &gripper.name,
+                Arc::clone(&gripper.collider),
+                gripper.base,
+                &spec.arms[ArmId::Gripper.index()].home,
+            )?;
+            wiper_space.push(ArmChecker::new(&w, id, options)?);
+        }
+        Ok(Self {
+            bed,
+            spec: spec.clone(),
+            worlds: [wiper_world, gripper_world],
+            robots,
+            obstacles,
+            swept,
+            wiper_space,
+            options,
+            gap: scene.obstacles.min_gap.min(0.005),
+        })
+    }
+
+    /// The world as in `state`, for motions of `arm`.
+    pub fn world(&self, state: &TaskState, arm: ArmId) -> geom_gjk::Result<CollisionWorld> {
+        let mut w = self.worlds[arm.index()].clone();
+        self.pose_world(&mut w, state)?;
+        Ok(w)
+    }
+
+    /// Puts the arms and the obstacles of `w` where `state` has them.
+    fn pose_world(&self, w: &mut CollisionWorld, state: &TaskState) -> geom_gjk::Result<()> {
+        for id in ArmId::BOTH {
+            w.set_robot_configuration(self.robots[id.index()], state.arm(id))?;
+        }
+        let gripper = self.bed.arm(ArmId::Gripper);
+        for (i, o) in state.obstacles.iter().enumerate() {
+            match o {
+                ObstacleState::Resting { pose } => w.set_object_pose(self.obstacles[i], *pose)?,
+                ObstacleState::Held { grasp, .. } => {
+                    let touch: Vec<&str> = gripper.touch_links.iter().map(String::as_str).collect();
+                    w.attach(
+                        self.obstacles[i],
+                        self.robots[ArmId::Gripper.index()],
+                        &gripper.tool_name,
+                        grasp.inverse(),
+                        &touch,
+                    )?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The obstacles' ids in the worlds, index-aligned with the job's obstacles.
+    pub fn obstacle_ids(&self) -> &[ObjectId] {
+        &self.obstacles
+    }
+
+    /// The robots' ids in the worlds, by [`ArmId::index`].
+    pub fn robot_ids(&self) -> [RobotId; 2] {
+        self.robots
+    }
+}
+
+/// A validator that rejects everything: what a world that could not be built offers.
+struct Reject(usize);
+
+impl StateValidator for Reject {
+    fn dof(&self) -> usize {
+        self.0
+    }
+    fn is_valid(&self, _q: &[f64]) -> bool {
+        false
+    }
+}
+
+impl MotionValidator for Reject {
+    fn check_motion(&self, _a: &[f64], _b: &[f64]) -> MotionCheck {
+        MotionCheck::Invalid { last_valid: 0.0 }
+    }
+}
+
+impl TaskGeometry for TestbedGeometry<'_> {
+    fn motion_validator<'b>(
+        &'b self,
+        state: &TaskState,
+        arm: ArmId,
+    ) -> Box<dyn MotionValidator + 'b> {
+        let dof = self.bed.arm(arm).model.dof();
+        match self
+            .world(state, arm)
+            .and_then(|w| ArmChecker::new(&w, self.robots[arm.index()], self.options))
+        {
+            Ok(c) => Box::new(c),
+            Err(_) => Box::new(Reject(dof)),
+        }
+    }
+
+    fn contact_validator<'b>(
+        &'b self,
+        state: &TaskState,
+        arm: ArmId,
+        obstacle: usize,
+    ) -> Box<dyn MotionValidator + 'b> {
+        let dof = self.bed.arm(arm).model.dof();
+        let drop = if arm == ArmId::Wiper {
+            PAD_ALLOWANCE
+        } else {
+            0.0
+        };
+        let world = build_world(self.bed, &self.spec, drop, |i| {
+            if i == obstacle {
+                CONTACT_SHRINK
+            } else {
+                OBSTACLE_SHRINK
+            }
+        })
+        .and_then(|(mut w, _, _)| {
+            self.pose_world(&mut w, state)?;
+            Ok(w)
+        });
+        match world.and_then(|w| ArmChecker::new(&w, self.robots[arm.index()], self.options)) {
+            Ok(c) => Box::new(c),
+            Err(_) => Box::new(Reject(dof)),
+        }
+    }
+
+    fn place_clear(&self, state: &TaskState, obstacle: usize, pose: &Pose) -> bool {
+        self.world(state, ArmId::Gripper)
+            .and_then(|w| {
+                self.bed
+                    .rules
+                    .place_ok(&w, self.obstacles[obstacle], pose, self.gap)
+            })
+            .unwrap_or(false)
+    }
+
+    fn grasp_clear(&self, state: &TaskState, obstacle: usize, tool: &Pose) -> bool {
+        let gripper = self.bed.arm(ArmId::Gripper);
+        // the hand must also stay above the surface
+        let above = tool.translation.z > self.bed.rules.surface_height();
+        above
+            && self
+                .world(state, ArmId::Gripper)
+                .and_then(|w| {
+                    self.bed
+                        .rules
+                        .tool_ok(&w, &gripper.tool, tool, &[self.obstacles[obstacle]])
+                })
+                .unwrap_or(false)
+    }
+
+    fn wiper_clear(&self, state: &TaskState, tool: &Pose) -> bool {
+        let wiper = self.bed.arm(ArmId::Wiper);
+        self.world(state, ArmId::Wiper)
+            .and_then(|w| self.bed.rules.tool_ok(&w, &wiper.tool, tool, &[]))
+            .unwrap_or(false)
+    }
+
+    fn strip_clear(&self, state: &TaskState, strip: usize, _height: f64) -> bool {
+        let Some(b) = self.swept.get(strip) else {
+            return false;
+        };
+        let gripper_clear = self
+            .wiper_space
+            .get(strip)
+            .is_some_and(|c| matches!(c.collides(state.arm(ArmId::Gripper)), Ok(false)));
+        gripper_clear
+            && self
+                .world(state, ArmId::Wiper)
+                .and_then(|w| TaskRules::swept_box_clear(&w, b, &[]))
+                .unwrap_or(false)
+    }
+
+    fn obstacle_clear_of_strip(
+        &self,
+        obstacle: usize,
+        pose: &Pose,
+        strip: usize,
+        _height: f64,
+    ) -> bool {
+        let Some(b) = self.swept.get(strip) else {
+            return false;
+        };
+        let mut w = self.worlds[ArmId::Gripper.index()].clone();
+        if w.set_object_pose(self.obstacles[obstacle], *pose).is_err() {
+            return false;
+        }
+        let others: Vec<ObjectId> = self
+            .obstacles
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != obstacle)
+            .map(|(_, id)| *id)
+            .collect();
+        TaskRules::swept_box_clear(&w, b, &others).unwrap_or(false)
+    }
+}
+
+/// The wiper's constrained strip motion through motion-rrt's strip planner: the tool
+/// on the strip's line with its axis along the surface normal.
+pub struct StripAdapter {
+    model: Arc<RobotModel>,
+    tool_link: usize,
+    base: Pose,
+    config: StripConfig,
+}
+
+impl StripPlanner for StripAdapter {
+    fn plan_strip(
+        &self,
+        q_start: &[f64],
+        start: &Pose,
+        end: &Pose,
+        validator: &dyn MotionValidator,
+        termination: &Termination,
+        rng: &mut dyn Rng,
+    ) -> Result<Vec<Vec<f64>>, PlanError> {
+        let inv = self.base.inverse();
+        let (s, e) = (inv * start, inv * end);
+        let dir = e.translation.vector - s.translation.vector;
+        let axis = s.rotation * Vector3::z();
+        let bad = |err: motion_rrt::Error| PlanError::BadProblem(err.to_string());
+        let constraint = ToolLineConstraint::new(
+            Arc::clone(&self.model),
+            self.tool_link,
+            Pose::identity(),
+            s.translation.vector,
+            dir,
+            axis,
+            1e-3,
+            0.05,
+        )
+        .map_err(bad)?;
+        let mut planner =
+            LinePlanner::new(Arc::new(constraint), self.config.clone()).map_err(bad)?;
+        planner
+            .plan(q_start, &e.translation.vector, validator, termination, rng)
+            .map(|p| p.path)
+            .map_err(bad)
+    }
+}
