@@ -248,7 +248,8 @@ pub struct ArmChecker {
     link_pairs: Vec<(u32, u32, u32, u32)>,
     self_pairs: Vec<(u32, u32)>,
     env: Vec<EnvItem>,
-    /// Runs of environment items with one bounding sphere (another robot's parts):
+    /// Runs of environment items with one bounding sphere (another robot's primitives
+    /// on one link):
     /// `(start, end, centre, radius)`.
     groups: Vec<(usize, usize, nalgebra::Vector3<f64>, f64)>,
     blocked: Option<CollisionPair>,
@@ -407,8 +408,13 @@ impl ArmChecker {
         let mut i = 0;
         while i < env.len() {
             let mut j = i + 1;
-            if let EnvSource::Robot(r, _) = env[i].source {
-                while j < env.len() && matches!(env[j].source, EnvSource::Robot(r2, _) if r2 == r) {
+            // another robot's primitives on one link form a group
+            let link_of = |e: &EnvItem| match e.source {
+                EnvSource::Robot(r, p) => Some((r, world.robots[r.index()].model.parts()[p].link)),
+                EnvSource::Object(_) => None,
+            };
+            if let Some(key) = link_of(&env[i]) {
+                while j < env.len() && link_of(&env[j]) == Some(key) {
                     j += 1;
                 }
             }
