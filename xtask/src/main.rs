@@ -5,6 +5,8 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
+mod acm;
+mod bench_collision;
 mod bench_mbm;
 mod bench_plan;
 mod kin;
@@ -32,6 +34,10 @@ enum Command {
     BenchPlan(bench_plan::Args),
     /// Simulate the Indy7 wiping one strip under NRIC force control; figures as JSON, force plot as SVG.
     WipeStrip(wipe_strip::Args),
+    /// Sample a URDF's configurations and write its allowed-collision list (sidecar format).
+    Acm(acm::Args),
+    /// Time geom-gjk's configuration check and task rules in the test bed; table and JSON.
+    BenchCollision(bench_collision::Args),
 }
 
 /// The repository root (the parent of this crate's folder).
@@ -48,5 +54,7 @@ fn main() -> Result<()> {
         Command::TrainSvm(args) => train_svm::run(args),
         Command::BenchPlan(args) => bench_plan::run(args),
         Command::WipeStrip(args) => wipe_strip::run(args),
+        Command::Acm(args) => acm::run(args),
+        Command::BenchCollision(args) => bench_collision::run(args),
     }
 }
