@@ -182,12 +182,12 @@ pub fn run(args: Args) -> Result<()> {
                     }
                     Err(tamp_core::task::TaskError::Timeout { stats, cause }) => {
                         if args.verbose {
-                            bar.println(format!("job {t} ({n} obstacles): no plan: {cause}"));
+                            say(&bar, format!("job {t} ({n} obstacles): no plan: {cause}"));
                         }
                         (*stats, false)
                     }
                     Err(e) => {
-                        bar.println(format!("job {t} ({n} obstacles): {e}"));
+                        say(&bar, format!("job {t} ({n} obstacles): {e}"));
                         bar.inc(1);
                         continue;
                     }
@@ -196,14 +196,28 @@ pub fn run(args: Args) -> Result<()> {
                     times.push(stats.time.as_secs_f64());
                 }
                 if args.verbose {
-                    bar.println(format!(
-                        "job {t} ({n} obstacles): {} in {:.3} s, {} motion plans ({} found), {} nodes",
-                        if ok { "solved" } else { "failed" },
-                        stats.time.as_secs_f64(),
-                        stats.motion_plans,
-                        stats.motion_successes,
-                        stats.nodes
-                    ));
+                    say(
+                        &bar,
+                        format!(
+                            "job {t} ({n} obstacles): {} in {:.3} s, {} motion plans ({} found), {} nodes; per kind tried/found/ms: {}",
+                            if ok { "solved" } else { "failed" },
+                            stats.time.as_secs_f64(),
+                            stats.motion_plans,
+                            stats.motion_successes,
+                            stats.nodes,
+                            ["grasp", "place", "wipe", "home"]
+                                .iter()
+                                .zip(&stats.per_kind)
+                                .map(|(k, s)| format!(
+                                    "{k} {}/{}/{:.0}",
+                                    s.tried,
+                                    s.found,
+                                    s.time.as_secs_f64() * 1e3
+                                ))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    );
                 }
                 plans += stats.motion_plans;
                 prunes[0] += stats.swept_box.prunes;
@@ -235,6 +249,15 @@ pub fn run(args: Args) -> Result<()> {
         std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(())
+}
+
+/// Prints above the progress bar, or plainly when the bar is hidden (no terminal).
+fn say(bar: &ProgressBar, msg: String) {
+    if bar.is_hidden() {
+        eprintln!("{msg}");
+    } else {
+        bar.println(msg);
+    }
 }
 
 fn summary(v: &[f64]) -> (f64, f64, f64) {

@@ -17,8 +17,8 @@ mod state;
 pub use from_scene::{SceneTaskError, random_obstacles};
 pub use interfaces::{PathTimer, StripPlanner, TaskGeometry, TrapezoidTimer, trapezoid_time};
 pub use planner::{
-    ArmModels, FailureCause, PlanStep, RuleStats, RuleSwitches, Segment, SegmentKind, TaskError,
-    TaskPlan, TaskPlanner, TaskPlannerConfig, TaskStats,
+    ArmModels, FailureCause, KindStats, PlanStep, RuleStats, RuleSwitches, Segment, SegmentKind,
+    TaskError, TaskPlan, TaskPlanner, TaskPlannerConfig, TaskStats,
 };
 pub use spec::{ArmId, ArmSpec, ObstacleSpec, StripSpec, SurfaceSpec, TaskSpec};
 pub use state::{ObstacleState, TaskState, Transition};

@@ -72,7 +72,8 @@ pub struct TaskPlannerConfig {
     pub motion_iterations: u64,
     /// Wall-clock safety net of one free motion plan (paper: 1 s).
     pub motion_timeout: Duration,
-    /// Wall-clock limit of one constrained strip motion (paper: 2 s).
+    /// Wall-clock limit of one constrained strip motion (paper: 2 s; the Cartesian
+    /// strategy answers in about a millisecond, the fallback rarely needs more).
     pub strip_timeout: Duration,
     /// Valid IK solutions collected as the goal set of one motion.
     pub ik_goals: usize,
@@ -94,9 +95,9 @@ impl Default for TaskPlannerConfig {
             timeout: Duration::from_secs(10),
             motion_iterations: 3000,
             motion_timeout: Duration::from_secs(1),
-            strip_timeout: Duration::from_secs(2),
+            strip_timeout: Duration::from_millis(200),
             ik_goals: 2,
-            ik_attempts: 4,
+            ik_attempts: 2,
             greedy: 0.7,
             rules: RuleSwitches::ALL,
             wipe_speed: 0.1,
@@ -135,7 +136,20 @@ pub struct TaskStats {
     pub robot_scope: RuleStats,
     /// Time in motion planning (IK, free and constrained motions).
     pub motion_time: Duration,
+    /// Motion planning per transition kind, in the order grasp, place, wipe, home.
+    pub per_kind: [KindStats; 4],
     /// Whole planning time.
+    pub time: Duration,
+}
+
+/// Motion planning of one transition kind.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct KindStats {
+    /// Motion plans tried.
+    pub tried: u64,
+    /// Motion plans found.
+    pub found: u64,
+    /// Time spent in them.
     pub time: Duration,
 }
 
@@ -447,7 +461,17 @@ impl<'a> TaskPlanner<'a> {
             let t0 = Instant::now();
             let arm_planner = &mut *motion[transition.arm().index()];
             let result = self.plan_transition(&parent, &transition, arm_planner, rng, deadline);
-            stats.motion_time += t0.elapsed();
+            let dt = t0.elapsed();
+            stats.motion_time += dt;
+            let kind = &mut stats.per_kind[match transition {
+                Transition::Grasp { .. } => 0,
+                Transition::Place { .. } => 1,
+                Transition::Wipe { .. } => 2,
+                Transition::Home { .. } => 3,
+            }];
+            kind.tried += 1;
+            kind.time += dt;
+            kind.found += u64::from(result.is_some());
             let Some(step) = result else {
                 continue;
             };
