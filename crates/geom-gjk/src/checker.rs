@@ -163,7 +163,10 @@ struct Scratch {
     poses: Vec<Pose>,
     mats: Vec<nalgebra::Matrix3<f64>>,
     world: Vec<Pose>,
-    cores: Vec<Option<PlacedCore>>,
+    // per-part placed cores, valid where `core_gen` equals `generation`
+    cores: Vec<PlacedCore>,
+    core_gen: Vec<u64>,
+    generation: u64,
     // bounding spheres of the moving parts, struct of arrays
     px: Vec<f64>,
     py: Vec<f64>,
@@ -175,7 +178,11 @@ struct Scratch {
 #[inline]
 fn core_of(s: &mut Scratch, i: usize, part: &Part) -> PlacedCore {
     let (m, t) = (&s.mats[part.link], &s.poses[part.link].translation.vector);
-    *s.cores[i].get_or_insert_with(|| part.lcore.transformed(m, t))
+    if s.core_gen[i] != s.generation {
+        s.cores[i] = part.lcore.transformed(m, t);
+        s.core_gen[i] = s.generation;
+    }
+    s.cores[i]
 }
 
 /// Broad-phase flags of the spheres `(x, y, z, r)` against one environment item: exact
@@ -585,8 +592,15 @@ impl ArmChecker {
         let pad = self.options.padding;
         let reach = pad + FAST_PATH_EPSILON;
         let np = self.parts.len();
-        s.cores.clear();
-        s.cores.resize(np, None);
+        if np == 0 {
+            return Ok(None);
+        }
+        if s.cores.len() != np {
+            s.cores.resize(np, self.parts[0].lcore);
+            s.core_gen.clear();
+            s.core_gen.resize(np, 0);
+        }
+        s.generation += 1;
         s.px.clear();
         s.py.clear();
         s.pz.clear();
