@@ -70,10 +70,65 @@ pub struct Args {
     /// Collision-free IK solutions tried per pose.
     #[arg(long, default_value_t = 4)]
     pub ik_tries: u32,
+    /// Diagnostic: label the first N test poses again with other random choices and
+    /// report how often the labels differ (the label noise that bounds accuracy).
+    #[arg(long, default_value_t = 0)]
+    pub relabel_check: usize,
+    /// Label and write the CSV datasets (`<data-dir>/<robot>-{train,test}.csv`), no
+    /// training.
+    #[arg(long)]
+    pub label_only: bool,
 }
 
 // ---------------------------------------------------------------------------
 // Labelling
+
+/// Labels `poses[..n]` again with independent random choices, and once more spun by
+/// a random angle about the last joint's axis (a change the features do not see),
+/// and prints how often the labels differ: the label noise and the ambiguity of the
+/// features, which together bound the accuracy any predictor on them can reach.
+fn relabel_check(
+    robot: &str,
+    labeller: &dyn Labeller,
+    map: &FeatureMap,
+    poses: &[LabelledPose],
+    n: usize,
+    seed: u64,
+) {
+    let n = n.min(poses.len());
+    let spec = map.spec();
+    let axis = nalgebra::Unit::new_normalize(Vector3::from(spec.last_axis));
+    let [w, i, j, k] = spec.tool_to_last_rotation;
+    let tool_to_last = Pose::from_parts(
+        Translation3::from(Vector3::from(spec.tool_to_last_translation)),
+        UnitQuaternion::from_quaternion(Quaternion::new(w, i, j, k)),
+    );
+    let flips: Vec<(bool, bool, bool)> = poses[..n]
+        .par_iter()
+        .enumerate()
+        .map(|(idx, p)| {
+            let mut rng = sample_rng(seed ^ 0x0e1a_be15, idx as u64);
+            let again = labeller.label(&p.pose, &mut rng);
+            let angle = std::f64::consts::TAU * uniform01(&mut rng);
+            let last = map.last_joint_pose(&p.pose);
+            let spun =
+                last * UnitQuaternion::from_axis_angle(&axis, angle) * tool_to_last.inverse();
+            (p.feasible, again, labeller.label(&spun, &mut rng))
+        })
+        .collect();
+    let count = |f: &dyn Fn(&(bool, bool, bool)) -> bool| flips.iter().filter(|x| f(x)).count();
+    let f_to_i = count(&|x| x.0 && !x.1);
+    let i_to_f = count(&|x| !x.0 && x.1);
+    let spin_f_to_i = count(&|x| x.0 && !x.2);
+    let spin_i_to_f = count(&|x| !x.0 && x.2);
+    let pct = |a: usize| 100.0 * a as f64 / n.max(1) as f64;
+    eprintln!(
+        "{robot}: relabelling {n} poses: {f_to_i} feasible -> infeasible, {i_to_f} infeasible -> feasible ({:.2} % differ); \
+         spun about the last axis: {spin_f_to_i} feasible -> infeasible, {spin_i_to_f} infeasible -> feasible ({:.2} % differ)",
+        pct(f_to_i + i_to_f),
+        pct(spin_f_to_i + spin_i_to_f)
+    );
+}
 
 /// Decides whether a tool pose (arm base frame) is feasible.
 pub trait Labeller: Sync {
@@ -423,7 +478,7 @@ fn train_model(
     let sub = train_set.subset(&(0..n_sub).collect::<Vec<_>>());
     let coarse = GridSearch {
         log2_c: vec![1.0, 3.0, 5.0, 7.0, 9.0, 11.0],
-        log2_gamma: vec![-3.0, -1.0, 1.0, 3.0],
+        log2_gamma: vec![-6.0, -4.0, -2.0, 0.0, 2.0],
         folds: args.folds,
         refine_rounds: 1,
         refine_step: 1.0,
@@ -674,17 +729,25 @@ pub fn run(args: Args) -> Result<()> {
             t0.elapsed().as_secs_f64()
         );
         let (train_poses, test_poses) = poses.split_at(args.samples.min(poses.len()));
+        if args.relabel_check > 0 {
+            relabel_check(
+                name,
+                &setup.labeller,
+                &setup.map,
+                test_poses,
+                args.relabel_check,
+                args.seed,
+            );
+        }
         let train_set = to_dataset(&setup.map, train_poses)?;
         let test_set = to_dataset(&setup.map, test_poses)?;
+        let csv_encoding = Some(Encoding::AxisVector);
+        train_set.write_csv_file(&data_dir.join(format!("{name}-train.csv")), csv_encoding)?;
+        test_set.write_csv_file(&data_dir.join(format!("{name}-test.csv")), csv_encoding)?;
+        if args.label_only {
+            continue;
+        }
         let (mut file, train_s) = train_model(name, &setup.map, &train_set, &args)?;
-        train_set.write_csv_file(
-            &data_dir.join(format!("{name}-train.csv")),
-            Some(file.encoding),
-        )?;
-        test_set.write_csv_file(
-            &data_dir.join(format!("{name}-test.csv")),
-            Some(file.encoding),
-        )?;
         let predictor = ReachPredictor::from_model(file.clone())?;
         let (acc, ns, disagree) = evaluate(&predictor, test_poses);
         eprintln!(
@@ -705,6 +768,9 @@ pub fn run(args: Args) -> Result<()> {
             train_s,
             predict_ns_median: ns,
         });
+    }
+    if args.label_only {
+        return Ok(());
     }
     print_table(&rows);
     let table_path = out.join(if args.test_only {
@@ -779,6 +845,8 @@ mod tests {
             folds: 3,
             plan_timeout_ms: 200,
             ik_tries: 4,
+            relabel_check: 0,
+            label_only: false,
         };
         for name in ["indy7", "panda"] {
             let setup = setup_robot(name, &scene, &args)?;
@@ -788,7 +856,7 @@ mod tests {
             let mut rng = Pcg64::seed_from_u64(11);
             let (mut n, mut ok) = (0, 0);
             let mut q = vec![0.0; model.dof()];
-            while n < 60 {
+            while n < 400 {
                 for (v, l) in q.iter_mut().zip(&lab.limits) {
                     *v = l.lower + uniform01(&mut rng) * l.span();
                 }
@@ -801,8 +869,9 @@ mod tests {
                     ok += 1;
                 }
             }
+            eprintln!("{name}: {ok} of {n} reachable poses labelled feasible");
             assert!(
-                ok >= 57,
+                ok * 100 >= n * 97,
                 "{name}: {ok} of {n} reachable poses labelled feasible"
             );
         }

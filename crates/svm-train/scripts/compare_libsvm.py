@@ -1,10 +1,12 @@
 #!/usr/bin/env python3
 """Times svm-train against scikit-learn's SVC (libsvm) on the same CSV.
 
-Usage: python3 crates/svm-train/scripts/compare_libsvm.py FILE.csv C GAMMA [EPS] [CACHE_MB]
+Usage: python3 crates/svm-train/scripts/compare_libsvm.py FILE.csv C GAMMA [ENCODING] [EPS] [CACHE_MB]
 
-Both sides use the `x_*` columns of the CSV (the sin/cos encoding written by
-`train_csv synthetic` or `cargo xtask train-svm`), standardised with the mean and the
+Both sides use the same inputs: scikit-learn the `x_*` columns of the CSV, svm-train
+the ENCODING (default axis_vector) computed from the raw columns; ENCODING must be the
+one whose columns the CSV holds (`train_csv synthetic` writes sin_cos, `cargo xtask
+train-svm` writes axis_vector). Both standardised with the mean and the
 population standard deviation, an RBF kernel, the same C, gamma, tolerance, cache
 size and shrinking. Prints each side's time, support vectors and dual objective, and
 the ratio svm-train / libsvm (< 1: svm-train is faster). Needs `pip install
@@ -21,8 +23,9 @@ from sklearn.svm import SVC
 
 def main():
     path, c, gamma = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
-    eps = float(sys.argv[4]) if len(sys.argv) > 4 else 1e-3
-    cache = float(sys.argv[5]) if len(sys.argv) > 5 else 200.0
+    encoding = sys.argv[4] if len(sys.argv) > 4 else "axis_vector"
+    eps = float(sys.argv[5]) if len(sys.argv) > 5 else 1e-3
+    cache = float(sys.argv[6]) if len(sys.argv) > 6 else 200.0
     with open(path) as f:
         header = f.readline().strip().split(",")
     data = np.loadtxt(path, delimiter=",", skiprows=1)
@@ -48,11 +51,11 @@ def main():
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "svm-train", "--example", "train_csv"], check=True)
     out = subprocess.run(
         ["cargo", "run", "--release", "-q", "-p", "svm-train", "--example", "train_csv", "--",
-         path, str(c), str(gamma), "sin_cos", str(eps), str(cache)],
+         path, str(c), str(gamma), encoding, str(eps), str(cache)],
         check=True, capture_output=True, text=True).stdout
     rs = json.loads(out.strip().splitlines()[-1])
     print(json.dumps({
-        "n": int(len(y)), "c": c, "gamma": gamma, "eps": eps, "cache_mb": cache,
+        "n": int(len(y)), "encoding": encoding, "c": c, "gamma": gamma, "eps": eps, "cache_mb": cache,
         "libsvm": {"train_s": sk_s, "n_sv": int(len(sv)), "objective": sk_obj, "train_acc": sk_acc},
         "svm_train": rs,
         "ratio_svm_train_over_libsvm": rs["train_s"] / sk_s,
