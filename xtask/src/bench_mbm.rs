@@ -49,8 +49,14 @@ pub struct Args {
     pub repeats: usize,
     /// Segment resolution of the planning validator: the most any robot point moves
     /// between two checked states (m). The fine re-check uses a tenth of it.
-    #[arg(long, default_value_t = 0.02)]
+    #[arg(long, default_value_t = 0.005)]
     pub resolution: f64,
+    /// Padding of the planning validator (m): states closer than this to anything are
+    /// invalid. Half the resolution (the default) makes the segments between checked
+    /// states provably collision-free: no point moves more than `resolution` between two
+    /// checks, so none comes within `resolution / 2` of a checked state's surroundings.
+    #[arg(long)]
+    pub padding: Option<f64>,
     /// Only the first N problems of each file.
     #[arg(long)]
     pub limit: Option<usize>,
@@ -251,12 +257,13 @@ impl MotionValidator for Bisecting<'_> {
     }
 }
 
-/// Independent re-check: each segment interpolated at a tenth of the validator's
-/// resolution (by the same reach bound), every state checked exactly. Returns the
+/// Independent re-check with `checker` (built with no padding and a tenth of the
+/// planning resolution): each segment interpolated here, by the same reach bound, every
+/// state checked. Returns the
 /// number of segments with a colliding state.
 fn fine_check(path: &[Vec<f64>], checker: &ArmChecker) -> Result<usize> {
     let reach = checker.joint_reach();
-    let res = checker.options().resolution / 10.0;
+    let res = checker.options().resolution;
     let limits = checker.robot().kinematics().joint_limits().to_vec();
     let mut bad = 0;
     let mut q = vec![0.0; reach.len()];
@@ -333,9 +340,18 @@ fn bench_file(
             continue;
         }
         let (world, id) = world_for(p, robot)?;
-        let options = CheckerOptions::default().with_resolution(args.resolution);
+        let padding = args.padding.unwrap_or(0.5 * args.resolution);
+        let options = CheckerOptions::default()
+            .with_resolution(args.resolution)
+            .with_padding(padding);
         let checker = ArmChecker::new(&world, id, options)?;
         let planning = Bisecting { checker: &checker };
+        // The independent re-check: no padding, a tenth of the resolution.
+        let fine = ArmChecker::new(
+            &world,
+            id,
+            CheckerOptions::default().with_resolution(args.resolution / 10.0),
+        )?;
         if !checker.is_valid(&p.start) || !p.goals.iter().any(|g| checker.is_valid(g)) {
             continue;
         }
@@ -372,7 +388,7 @@ fn bench_file(
         lens.push(path_length(&short));
         if !args.no_fine_check {
             let t0 = Instant::now();
-            fine_fail += fine_check(&sol.path, &checker)? + fine_check(&short, &checker)?;
+            fine_fail += fine_check(&sol.path, &fine)? + fine_check(&short, &fine)?;
             fine_us += t0.elapsed().as_secs_f64() * 1e6;
         }
         if std::env::var_os("BENCH_MBM_DEBUG").is_some() {

@@ -252,3 +252,87 @@ pub fn simplify(
     stats.time = t0.elapsed();
     Ok((p, stats))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use tamp_core::testing::DiscWorld;
+
+    fn zigzag() -> Vec<Vec<f64>> {
+        // A valid detour over the wall of DiscWorld::wall() with needless zigzags.
+        vec![
+            vec![-0.5, 0.0],
+            vec![-0.4, 0.5],
+            vec![-0.3, 0.2],
+            vec![-0.2, 0.92],
+            vec![0.0, 0.95],
+            vec![0.2, 0.92],
+            vec![0.3, 0.2],
+            vec![0.5, 0.0],
+        ]
+    }
+
+    #[test]
+    fn simplification_shortens_keeps_ends_and_stays_valid() {
+        let w = DiscWorld::wall();
+        let path = zigzag();
+        assert!(validate_path(&path, &w).0);
+        let cfg = SimplifyConfig {
+            smoothing_passes: 2,
+            ..Default::default()
+        };
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        let (p, s) = simplify(&path, &w, &cfg, &mut rng).expect("valid input");
+        assert_eq!(p.first(), path.first());
+        assert_eq!(p.last(), path.last());
+        assert!(validate_path(&p, &w).0);
+        assert!(s.length < 0.9 * s.original_length, "{s:?}");
+        assert!((s.length - path_length(&p)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn simplification_is_deterministic_for_a_seed() {
+        let w = DiscWorld::wall();
+        let cfg = SimplifyConfig {
+            greedy: false,
+            smoothing_passes: 1,
+            ..Default::default()
+        };
+        let run = |seed| {
+            let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+            simplify(&zigzag(), &w, &cfg, &mut rng).expect("valid").0
+        };
+        let bits =
+            |p: &Vec<Vec<f64>>| -> Vec<u64> { p.iter().flatten().map(|x| x.to_bits()).collect() };
+        assert_eq!(bits(&run(9)), bits(&run(9)));
+    }
+
+    #[test]
+    fn an_invalid_input_path_is_an_error_and_bad_config_is_rejected() {
+        let w = DiscWorld::wall();
+        let mut rng = rand::rngs::StdRng::seed_from_u64(1);
+        let through = vec![vec![-0.5, 0.0], vec![0.5, 0.0]];
+        // Two points: nothing to simplify, but the re-validation must fail.
+        assert!(simplify(&through, &w, &SimplifyConfig::default(), &mut rng).is_err());
+        assert!(simplify(&[], &w, &SimplifyConfig::default(), &mut rng).is_err());
+        let bad = SimplifyConfig {
+            smoothing_cut: 0.9,
+            ..Default::default()
+        };
+        assert!(simplify(&zigzag(), &w, &bad, &mut rng).is_err());
+    }
+
+    #[test]
+    fn the_time_bound_is_honoured() {
+        let w = DiscWorld::wall();
+        let cfg = SimplifyConfig {
+            max_time: Duration::ZERO,
+            ..Default::default()
+        };
+        let mut rng = rand::rngs::StdRng::seed_from_u64(1);
+        let (p, s) = simplify(&zigzag(), &w, &cfg, &mut rng).expect("valid");
+        assert!(s.timed_out);
+        assert!(validate_path(&p, &w).0);
+    }
+}
