@@ -314,3 +314,116 @@ mod tests {
         assert_eq!(mix(10), (7, 3));
     }
 }
+
+#[cfg(test)]
+mod testbed_tests {
+    //! The task planner on the real test bed: plans valid end to end, deterministic,
+    //! timeouts honoured, infeasible jobs named.
+    use super::*;
+    use tamp_core::task::{ObstacleState, TaskError, TaskPlan, Transition};
+
+    fn bed() -> Testbed {
+        let root = crate::repo_root();
+        Testbed::load(
+            &root.join("assets/scenes/testbed.toml"),
+            &root.join("assets/models"),
+        )
+        .expect("the bundled test bed loads")
+    }
+
+    fn plan(
+        bed: &Testbed,
+        spec: &TaskSpec,
+        timeout: f64,
+        seed: u64,
+    ) -> Result<TaskPlan, TaskError> {
+        let geometry = bed.geometry(spec).expect("geometry");
+        let strip = bed.strip_planner();
+        let config = TaskPlannerConfig {
+            timeout: Duration::from_secs_f64(timeout),
+            ..Default::default()
+        };
+        let planner = TaskPlanner::new(
+            spec,
+            bed.arm_models(true),
+            &geometry,
+            &strip,
+            &TrapezoidTimer,
+            config,
+        );
+        let [mut w, mut g] = motion_planners(bed).expect("planners");
+        let mut rng = Pcg64Mcg::seed_from_u64(seed);
+        let result = planner.plan(&mut [&mut w, &mut g], &mut rng);
+        if let Ok(p) = &result {
+            assert_eq!(
+                planner.validate_plan(p),
+                Ok(()),
+                "every segment re-validates"
+            );
+        }
+        result
+    }
+
+    #[test]
+    fn plans_with_three_obstacles_are_valid_end_to_end_and_deterministic() {
+        let bed = bed();
+        let mut srng = Pcg64Mcg::seed_from_u64(11);
+        let obstacles =
+            random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
+        let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
+        let p = plan(&bed, &spec, 30.0, 5).expect("a plan");
+        let mut state = p.initial.clone();
+        for step in &p.steps {
+            match &step.transition {
+                Transition::Place { obstacle, .. } => assert_eq!(state.held(), Some(*obstacle)),
+                Transition::Grasp { obstacle, .. } => {
+                    assert_eq!(state.held(), None);
+                    assert!(matches!(
+                        state.obstacles[*obstacle],
+                        ObstacleState::Resting { .. }
+                    ));
+                }
+                _ => {}
+            }
+            for seg in &step.segments {
+                assert_eq!(seg.arm, step.transition.arm());
+                assert!(seg.times.windows(2).all(|w| w[1] >= w[0]));
+            }
+            state = step.state.clone();
+        }
+        assert!(state.is_goal(), "every strip wiped");
+        let again = plan(&bed, &spec, 30.0, 5).expect("a plan");
+        assert_eq!(p.steps, again.steps, "same seed, same plan");
+    }
+
+    #[test]
+    fn the_job_timeout_is_honoured() {
+        let bed = bed();
+        let mut srng = Pcg64Mcg::seed_from_u64(3);
+        let obstacles =
+            random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
+        let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
+        let t0 = std::time::Instant::now();
+        let r = plan(&bed, &spec, 0.02, 1);
+        let elapsed = t0.elapsed().as_secs_f64();
+        assert!(matches!(r, Err(TaskError::Timeout { .. })), "{r:?}");
+        // one motion plan may run past the deadline by its own (iteration-capped) length
+        assert!(elapsed < 0.02 + 0.3, "took {elapsed} s");
+    }
+
+    #[test]
+    fn an_obstacle_too_wide_to_grasp_is_named() {
+        let bed = bed();
+        let mut srng = Pcg64Mcg::seed_from_u64(3);
+        let mut obstacles = random_obstacles(&bed.scene, &[("A", 1)], &mut srng).expect("room");
+        // every face 9 x 9 cm: wider than the open gripper
+        obstacles[0].size = nalgebra::Vector3::new(0.09, 0.09, 0.09);
+        obstacles[0].initial.translation.vector = nalgebra::Vector3::new(0.0, 0.0, 0.055);
+        obstacles[0].name = "wide".into();
+        let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
+        match plan(&bed, &spec, 5.0, 1) {
+            Err(TaskError::Ungraspable { obstacle, .. }) => assert_eq!(obstacle, "wide"),
+            other => panic!("expected Ungraspable, got {other:?}"),
+        }
+    }
+}

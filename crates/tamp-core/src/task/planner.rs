@@ -75,6 +75,8 @@ pub struct TaskPlannerConfig {
     /// Wall-clock limit of one constrained strip motion (paper: 2 s; the Cartesian
     /// strategy answers in about a millisecond, the fallback rarely needs more).
     pub strip_timeout: Duration,
+    /// Iteration cap of one constrained strip motion's fallback planner.
+    pub strip_iterations: u64,
     /// Valid IK solutions collected as the goal set of one motion.
     pub ik_goals: usize,
     /// IK calls tried per target.
@@ -93,9 +95,10 @@ impl Default for TaskPlannerConfig {
     fn default() -> Self {
         Self {
             timeout: Duration::from_secs(10),
-            motion_iterations: 3000,
-            motion_timeout: Duration::from_secs(1),
+            motion_iterations: 1500,
+            motion_timeout: Duration::from_secs(5),
             strip_timeout: Duration::from_millis(200),
+            strip_iterations: 2000,
             ik_goals: 2,
             ik_attempts: 2,
             greedy: 0.7,
@@ -999,7 +1002,8 @@ impl<'a> TaskPlanner<'a> {
                     vec![q_hover, q_contact.clone()],
                 ));
                 let term = match deadline.checked_duration_since(Instant::now()) {
-                    Some(left) => Termination::timeout(self.config.strip_timeout.min(left)),
+                    Some(left) => Termination::timeout(self.config.strip_timeout.min(left))
+                        .with_max_iterations(self.config.strip_iterations),
                     None => return None,
                 };
                 let wipe = self
