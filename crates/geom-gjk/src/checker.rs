@@ -159,7 +159,8 @@ struct Scratch {
     gy: Vec<f64>,
     gz: Vec<f64>,
     gr: Vec<f64>,
-    gflags: Vec<u8>,
+    /// Broad-phase slack per link group: `<= 0` means the spheres overlap.
+    gflags: Vec<f64>,
     poses: Vec<Pose>,
     mats: Vec<nalgebra::Matrix3<f64>>,
     world: Vec<Pose>,
@@ -185,8 +186,9 @@ fn core_of(s: &mut Scratch, i: usize, part: &Part) -> PlacedCore {
     s.cores[i]
 }
 
-/// Broad-phase flags of the spheres `(x, y, z, r)` against one environment item: exact
-/// sphere-box distance for boxes, sphere-sphere otherwise.
+/// Broad-phase slack of the spheres `(x, y, z, r)` against one environment item (squared
+/// distance minus squared radius; `<= 0` overlaps): exact sphere-box distance for boxes,
+/// sphere-sphere otherwise.
 #[inline]
 fn sphere_flags(
     core: &PlacedCore,
@@ -195,9 +197,9 @@ fn sphere_flags(
     py: &[f64],
     pz: &[f64],
     pr: &[f64],
-    flags: &mut [u8],
+    slack: &mut [f64],
 ) {
-    let lanes = flags.iter_mut().zip(px).zip(py).zip(pz).zip(pr);
+    let lanes = slack.iter_mut().zip(px).zip(py).zip(pz).zip(pr);
     match core {
         PlacedCore::Obb { center, rot, half } => {
             let (cx, cy, cz) = (center.x, center.y, center.z);
@@ -210,7 +212,7 @@ fn sphere_flags(
                 let lx = ((r00 * dx + r10 * dy + r20 * dz).abs() - hx).max(0.0);
                 let ly = ((r01 * dx + r11 * dy + r21 * dz).abs() - hy).max(0.0);
                 let lz = ((r02 * dx + r12 * dy + r22 * dz).abs() - hz).max(0.0);
-                *f = u8::from(lx * lx + ly * ly + lz * lz <= r * r);
+                *f = lx * lx + ly * ly + lz * lz - r * r;
             }
         }
         _ => {
@@ -219,7 +221,7 @@ fn sphere_flags(
             for ((((f, x), y), z), r) in lanes {
                 let (dx, dy, dz) = (x - c.x, y - c.y, z - c.z);
                 let rr = r + er;
-                *f = u8::from(dx * dx + dy * dy + dz * dz <= rr * rr);
+                *f = dx * dx + dy * dy + dz * dz - rr * rr;
             }
         }
     }
@@ -626,7 +628,7 @@ impl ArmChecker {
             s.gr.push(g.radius + reach);
         }
         s.gflags.clear();
-        s.gflags.resize(ng, 0);
+        s.gflags.resize(ng, 0.0);
         for &(g0, g1, gc, gr) in &self.groups {
             if g1 - g0 > 1 {
                 // one sphere around the whole group first
@@ -644,7 +646,7 @@ impl ArmChecker {
                 // broad phase over the link spheres, struct of arrays: vectorises
                 sphere_flags(&e.core, e, &s.gx, &s.gy, &s.gz, &s.gr, &mut s.gflags);
                 for g in 0..ng {
-                    if s.gflags[g] == 0 {
+                    if s.gflags[g] > 0.0 {
                         continue;
                     }
                     for &k in &self.link_groups[g].moving_parts {
