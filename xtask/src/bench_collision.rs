@@ -3,7 +3,8 @@
 //! obstacles on the region).
 //!
 //! Measured, each call timed on its own (`Instant` around one call; the timer's own cost
-//! is reported as `timer_ns_median` and not subtracted), median over seeded inputs:
+//! is reported as `timer_ns_median` and not subtracted), each input timed 3 times and
+//! its fastest time kept (the machine is shared), median over seeded inputs:
 //! - `<arm>_config_ns_median`: a full configuration check of the arm (forward
 //!   kinematics, self-collision with the allowed pairs, the world with the obstacles, the
 //!   other arm at home) on random configurations within the joint limits;
@@ -46,6 +47,10 @@ pub struct Args {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
 }
+
+/// Every input is timed this many times; its fastest time counts (the machine is
+/// shared: the minimum drops the other users' interference).
+const PASSES: usize = 3;
 
 fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
@@ -102,7 +107,7 @@ pub fn run(args: Args) -> Result<()> {
     let mut out = Map::new();
     let mut timer: Vec<f64> = (0..10_000).map(|_| time_ns(|| 0)).collect();
     out.insert("timer_ns_median".into(), json!(median(&mut timer)));
-    let bar = ProgressBar::new((models.len() * args.configs) as u64);
+    let bar = ProgressBar::new((PASSES * models.len() * args.configs) as u64);
     let mut naive_all = Vec::new();
     let mut rows = Vec::new();
     for (name, model) in &models {
@@ -121,27 +126,31 @@ pub fn run(args: Args) -> Result<()> {
         for q in qs.iter().take(1000) {
             black_box(checker.collides(q)?);
         }
-        let mut fast = Vec::with_capacity(qs.len());
-        let mut naive = Vec::with_capacity(qs.len());
-        let mut fk = Vec::with_capacity(qs.len());
+        let mut fast = vec![f64::INFINITY; qs.len()];
+        let mut naive = vec![f64::INFINITY; qs.len()];
+        let mut fk = vec![f64::INFINITY; qs.len()];
         let mut poses = vec![Pose::identity(); kin.num_links()];
         let mut colliding = 0usize;
-        for q in &qs {
-            let mut hit = false;
-            fast.push(time_ns(|| {
-                hit = matches!(checker.collides(q), Ok(true));
-            }));
-            let mut exact = false;
-            naive.push(time_ns(|| {
-                exact = matches!(checker.collides_exact(q), Ok(true));
-            }));
-            anyhow::ensure!(
-                hit == exact,
-                "{name}: fast and exact checks disagree at {q:?}"
-            );
-            colliding += usize::from(hit);
-            fk.push(time_ns(|| kin.link_poses(q, &mut poses)));
-            bar.inc(1);
+        for pass in 0..PASSES {
+            for (i, q) in qs.iter().enumerate() {
+                let mut hit = false;
+                fast[i] = fast[i].min(time_ns(|| {
+                    hit = matches!(checker.collides(q), Ok(true));
+                }));
+                let mut exact = false;
+                naive[i] = naive[i].min(time_ns(|| {
+                    exact = matches!(checker.collides_exact(q), Ok(true));
+                }));
+                anyhow::ensure!(
+                    hit == exact,
+                    "{name}: fast and exact checks disagree at {q:?}"
+                );
+                if pass == 0 {
+                    colliding += usize::from(hit);
+                }
+                fk[i] = fk[i].min(time_ns(|| kin.link_poses(q, &mut poses)));
+                bar.inc(1);
+            }
         }
         naive_all.extend_from_slice(&naive);
         let (f, n, k) = (median(&mut fast), median(&mut naive), median(&mut fk));
@@ -190,23 +199,31 @@ pub fn run(args: Args) -> Result<()> {
         )
     };
     let n_rule = 20_000;
-    let mut object = Vec::with_capacity(n_rule);
+    let inputs: Vec<(geom_gjk::ObjectId, Pose)> = (0..n_rule)
+        .map(|i| -> Result<_> {
+            let o = bed.obstacles[i % bed.obstacles.len()];
+            let h = match bed.world.collider(o)?.shape() {
+                tamp_core::Shape::Box { half_extents } => half_extents.z,
+                _ => 0.025,
+            };
+            Ok((o, random_pose(&mut rng, top + h)))
+        })
+        .collect::<Result<_>>()?;
+    let mut object = vec![f64::INFINITY; n_rule];
     let mut ok_count = 0usize;
-    for i in 0..n_rule {
-        let o = bed.obstacles[i % bed.obstacles.len()];
-        let h = match bed.world.collider(o)?.shape() {
-            tamp_core::Shape::Box { half_extents } => half_extents.z,
-            _ => 0.025,
-        };
-        let p = random_pose(&mut rng, top + h);
-        let mut ok = false;
-        object.push(time_ns(|| {
-            ok = matches!(
-                rules.place_ok(&bed.world, o, &p, scene.obstacles.min_gap),
-                Ok(true)
-            );
-        }));
-        ok_count += usize::from(ok);
+    for pass in 0..PASSES {
+        for (i, (o, p)) in inputs.iter().enumerate() {
+            let mut ok = false;
+            object[i] = object[i].min(time_ns(|| {
+                ok = matches!(
+                    rules.place_ok(&bed.world, *o, p, scene.obstacles.min_gap),
+                    Ok(true)
+                );
+            }));
+            if pass == 0 {
+                ok_count += usize::from(ok);
+            }
+        }
     }
     let obj_med = median(&mut object);
     out.insert("object_rule_ns_median".into(), json!(obj_med));
@@ -228,11 +245,17 @@ pub fn run(args: Args) -> Result<()> {
             .1;
         let tool = ToolModel::from_robot(model, &sp.tool_link, &sp.home)?;
         let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
-        let mut tool_t = Vec::with_capacity(n_rule);
-        for _ in 0..n_rule {
-            let z = top + 0.02 + 0.1 * uniform01(&mut rng);
-            let p = random_pose(&mut rng, z) * down;
-            tool_t.push(time_ns(|| rules.tool_ok(&bed.world, &tool, &p, &[])));
+        let poses: Vec<Pose> = (0..n_rule)
+            .map(|_| {
+                let z = top + 0.02 + 0.1 * uniform01(&mut rng);
+                random_pose(&mut rng, z) * down
+            })
+            .collect();
+        let mut tool_t = vec![f64::INFINITY; n_rule];
+        for _ in 0..PASSES {
+            for (i, p) in poses.iter().enumerate() {
+                tool_t[i] = tool_t[i].min(time_ns(|| rules.tool_ok(&bed.world, &tool, p, &[])));
+            }
         }
         let m = median(&mut tool_t);
         out.insert("tool_rule_ns_median".into(), json!(m));
@@ -250,14 +273,16 @@ pub fn run(args: Args) -> Result<()> {
         let mut b2 = Testbed::new(&scene, &refs)?;
         let mut r2 = Pcg64::seed_from_u64(args.seed.wrapping_add(1000 + layout));
         b2.place_obstacles(&scene, &mut r2)?;
-        for _ in 0..4 {
-            for k in 0..strips {
-                let mut ok = false;
-                swept.push(time_ns(|| {
+        for k in 0..strips {
+            let mut best = f64::INFINITY;
+            let mut ok = false;
+            for _ in 0..PASSES {
+                best = best.min(time_ns(|| {
                     ok = matches!(rules.strip_clear(&b2.world, k, &[]), Ok(true));
                 }));
-                clear += usize::from(ok);
             }
+            swept.push(best);
+            clear += usize::from(ok);
         }
     }
     let total = swept.len();
