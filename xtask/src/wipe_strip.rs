@@ -87,6 +87,7 @@ enum Phase {
     Descend,
     Dwell,
     Wipe,
+    Release,
     Lift,
     Home,
 }
@@ -98,6 +99,7 @@ impl Phase {
             Phase::Descend => "descend",
             Phase::Dwell => "dwell",
             Phase::Wipe => "wipe",
+            Phase::Release => "release",
             Phase::Lift => "lift",
             Phase::Home => "home",
         }
@@ -342,10 +344,22 @@ pub fn run(args: Args) -> Result<()> {
         Phase::Wipe,
     )?;
     let t_liftoff = planner.plan.q.len() as f64 * DT;
+    // release: the force task is withdrawn (the reference ramps to zero in 0.47 s, then
+    // the hierarchy blends out in 0.05 s) while the joint path rises to the bare
+    // surface, where the force is zero: the joint task then takes the normal back smoothly
+    let released = Point3::new(end.x, end.y, surface_z);
+    let n_rel = (0.6 / DT) as usize;
+    planner.cartesian(
+        finish,
+        released,
+        n_rel,
+        |k| min_jerk(k as f64 / (0.45 / DT)),
+        Phase::Release,
+    )?;
     let lifted = Point3::new(end.x, end.y, z_up);
     let n_lift = (1.0 / DT) as usize;
     planner.cartesian(
-        finish,
+        released,
         lifted,
         n_lift,
         |k| min_jerk(k as f64 / n_lift as f64),
@@ -427,6 +441,7 @@ pub fn run(args: Args) -> Result<()> {
     let (mut t_ramp_end, mut f_min, mut f_max, mut se_f, mut se_xy, mut cnt) =
         (None, f64::INFINITY, f64::NEG_INFINITY, 0.0, 0.0, 0usize);
     let mut xy_max: f64 = 0.0;
+    let (mut prev_tau, mut tau_step) = (vec![0.0; dof], 0.0f64);
     let mut trace = String::new();
     let mut f_peak: f64 = 0.0;
     let wall = Instant::now();
@@ -442,6 +457,12 @@ pub fn run(args: Args) -> Result<()> {
         let rec = bed.tick(&mut ctrl, &r, DT)?;
         let info = ctrl.info();
         let t = rec.t;
+        if k > 0 {
+            for (a, b) in bed.torque().iter().zip(&prev_tau) {
+                tau_step = tau_step.max((a - b).abs());
+            }
+        }
+        prev_tau.copy_from_slice(bed.torque());
         if t_ramp_end.is_none() && info.mode == Mode::Contact && info.force_ref >= args.force - 1e-9
         {
             t_ramp_end = Some(t);
@@ -527,6 +548,7 @@ pub fn run(args: Args) -> Result<()> {
         "ramp_end_s": t_ramp_end,
         "liftoff_s": t_liftoff,
         "home_error_rad": home_err,
+        "max_torque_step_nm": tau_step,
         "strip": {"index": args.strip, "start_world": [strip.start.x, strip.start.y, strip.start.z],
                   "end_world": [strip.end.x, strip.end.y, strip.end.z], "width": strip.width, "length": len},
         "config": {

@@ -47,8 +47,9 @@ pub struct ForceGains {
     pub ki: f64,
     /// Damping `d_f` on the normal velocity (1/s); stands for `K_d de_f` on a spring contact.
     pub damping: f64,
-    /// Slew rate of the force reference (N/s): the ramp from the contact force to the
-    /// target on touch-down, and back to zero at lift-off.
+    /// Peak rate of the force reference (N/s) on its raised-cosine ramps: from the
+    /// contact force to the target on touch-down, between targets, and back to zero at
+    /// lift-off (10 N takes `pi/2 x 10 / ramp_rate` s, 0.47 s at the default).
     pub ramp_rate: f64,
     /// Anti-windup: bound on `|k_I E_f|` (m/s^2).
     pub integral_limit: f64,

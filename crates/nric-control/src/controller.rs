@@ -57,6 +57,7 @@ pub struct NricController<D: Dynamics> {
     force_int: f64,
     force_ref: f64,
     force_ref_rate: f64,
+    ramp: Ramp,
     alpha: f64,
     normal: Vector3<f64>,
     mode: Mode,
@@ -100,6 +101,12 @@ impl<D: Dynamics> NricController<D> {
             force_int: 0.0,
             force_ref: 0.0,
             force_ref_rate: 0.0,
+            ramp: Ramp {
+                from: 0.0,
+                to: 0.0,
+                t: 0.0,
+                duration: 0.0,
+            },
             alpha: 0.0,
             normal: Vector3::z(),
             mode: Mode::Free,
@@ -166,52 +173,77 @@ impl<D: Dynamics> NricController<D> {
         Ok(())
     }
 
-    /// The mode machine: decides mode, blend weight and force reference for this tick.
-    fn update_mode(&mut self, dt: f64, force_normal: f64, target: Option<f64>) {
-        let before = self.force_ref;
-        self.update_mode_inner(dt, force_normal, target);
-        // the reference's rate, for the damping feed-forward (none across a touch-down)
-        self.force_ref_rate =
-            if self.mode == Mode::Contact && self.alpha <= dt / self.cfg.force.blend_time {
-                0.0
-            } else {
-                (self.force_ref - before) / dt
-            };
+    /// Starts a smooth ramp of the force reference from its current value to `to`:
+    /// `F = F0 + (F1 - F0)(1 - cos(pi s / T)) / 2`, with `T` chosen so that the peak rate
+    /// is `ramp_rate`. Rate and value are continuous at both ends, so neither the
+    /// reference nor its rate feed-forward steps the commanded acceleration.
+    fn start_ramp(&mut self, to: f64) {
+        let delta = (to - self.force_ref).abs();
+        self.ramp = Ramp {
+            from: self.force_ref,
+            to,
+            t: 0.0,
+            duration: std::f64::consts::FRAC_PI_2 * delta / self.cfg.force.ramp_rate,
+        };
     }
 
-    fn update_mode_inner(&mut self, dt: f64, force_normal: f64, target: Option<f64>) {
+    /// Advances the ramp by `dt`: the reference and its rate.
+    fn advance_ramp(&mut self, dt: f64) {
+        let r = &mut self.ramp;
+        r.t = (r.t + dt).min(r.duration);
+        if r.duration <= 0.0 || r.t >= r.duration {
+            self.force_ref = r.to;
+            self.force_ref_rate = 0.0;
+            return;
+        }
+        let x = std::f64::consts::PI * r.t / r.duration;
+        self.force_ref = r.from + (r.to - r.from) * 0.5 * (1.0 - x.cos());
+        self.force_ref_rate = (r.to - r.from) * 0.5 * x.sin() * std::f64::consts::PI / r.duration;
+    }
+
+    /// The mode machine: decides mode, blend weight and force reference for this tick.
+    fn update_mode(&mut self, dt: f64, force_normal: f64, target: Option<f64>) {
         let fc = &self.cfg.force;
         let blend = dt / fc.blend_time;
-        let slew = fc.ramp_rate * dt;
+        let threshold = fc.contact_threshold;
         match (self.mode, target) {
             (Mode::Free, Some(_)) => self.mode = Mode::Approach,
             (Mode::Approach, None) => self.mode = Mode::Free,
-            (Mode::Contact, None) => self.mode = Mode::LiftOff,
-            (Mode::LiftOff, Some(_)) => self.mode = Mode::Contact,
+            (Mode::Contact, None) => {
+                self.mode = Mode::LiftOff;
+                self.start_ramp(0.0);
+            }
+            (Mode::LiftOff, Some(f)) => {
+                self.mode = Mode::Contact;
+                self.start_ramp(f);
+            }
+            (Mode::Contact, Some(f)) if f != self.ramp.to => self.start_ramp(f),
             _ => {}
         }
         match self.mode {
             Mode::Free => {
                 self.alpha = 0.0;
                 self.force_ref = 0.0;
+                self.force_ref_rate = 0.0;
                 self.force_int = 0.0;
             }
             Mode::Approach => {
                 self.force_int = 0.0;
-                if force_normal >= fc.contact_threshold {
+                self.force_ref_rate = 0.0;
+                if force_normal >= threshold {
                     // bumpless touch-down: start the ramp at the force already felt
                     self.mode = Mode::Contact;
                     self.force_ref = force_normal;
+                    self.start_ramp(target.unwrap_or(0.0));
                     self.alpha = blend.min(1.0);
                 }
             }
             Mode::Contact => {
-                let target = target.unwrap_or(0.0);
-                self.force_ref += (target - self.force_ref).clamp(-slew, slew);
+                self.advance_ramp(dt);
                 self.alpha = (self.alpha + blend).min(1.0);
             }
             Mode::LiftOff => {
-                self.force_ref += (0.0 - self.force_ref).clamp(-slew, slew);
+                self.advance_ramp(dt);
                 if self.force_ref == 0.0 {
                     self.alpha = (self.alpha - blend).max(0.0);
                     if self.alpha == 0.0 {
@@ -222,6 +254,15 @@ impl<D: Dynamics> NricController<D> {
             }
         }
     }
+}
+
+/// A smooth ramp of the force reference.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Ramp {
+    from: f64,
+    to: f64,
+    t: f64,
+    duration: f64,
 }
 
 impl<D: Dynamics> Controller for NricController<D> {
@@ -235,6 +276,13 @@ impl<D: Dynamics> Controller for NricController<D> {
         self.icc_int.fill(0.0);
         self.force_int = 0.0;
         self.force_ref = 0.0;
+        self.force_ref_rate = 0.0;
+        self.ramp = Ramp {
+            from: 0.0,
+            to: 0.0,
+            t: 0.0,
+            duration: 0.0,
+        };
         self.alpha = 0.0;
         self.mode = Mode::Free;
         self.started = true;

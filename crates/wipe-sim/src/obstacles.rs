@@ -164,5 +164,19 @@ mod tests {
         assert_eq!(fp.len(), 1);
         assert!((fp[0].yaw - 0.5).abs() < 1e-12);
         assert!(obs.grasp(9, 0, &hand).is_err());
+        // the powder map follows: blocked under the resting box only
+        let pre = crate::Preston { k: 1.0 };
+        let mut map =
+            crate::PowderMap::new(nalgebra::Point2::new(0.0, 0.0), [0.4, 0.4], 0.0, 0.002, pre)
+                .unwrap();
+        map.block_resting(&obs);
+        assert!(
+            (map.blocked_cells() as f64 - 625.0).abs() < 60.0,
+            "{}",
+            map.blocked_cells()
+        );
+        obs.grasp(id, 3, &poses[3]).unwrap();
+        map.block_resting(&obs);
+        assert_eq!(map.blocked_cells(), 0);
     }
 }

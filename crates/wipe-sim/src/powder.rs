@@ -208,6 +208,15 @@ impl PowderMap {
     pub fn block(&mut self, fp: &Footprint) {
         self.for_cells_in(fp, |m, k| m.blocked[k] = true);
     }
+    /// Blocks exactly the cells under the resting obstacles (held ones are lifted off
+    /// the surface and block nothing); call after obstacles move.
+    pub fn block_resting(&mut self, obstacles: &crate::Obstacles) {
+        self.clear_blocked();
+        for fp in obstacles.resting_footprints() {
+            self.block(&fp);
+        }
+    }
+
     /// Unblocks every cell.
     pub fn clear_blocked(&mut self) {
         self.blocked.fill(false);

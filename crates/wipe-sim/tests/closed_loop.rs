@@ -72,10 +72,21 @@ fn a_pressed_mass_under_the_force_loop_settles_at_the_analytic_steady_state() {
 }
 
 struct WipeResult {
+    /// Largest change of any joint torque between two ticks (N), after the first.
+    max_torque_step: f64,
     force_min: f64,
     force_rms_error: f64,
     coverage: f64,
     removal: f64,
+}
+
+/// Minimum-jerk profile on [0, 1] and its derivative.
+fn smooth(x: f64) -> (f64, f64) {
+    let x = x.clamp(0.0, 1.0);
+    (
+        x * x * x * (10.0 - 15.0 * x + 6.0 * x * x),
+        30.0 * x * x * (1.0 - x) * (1.0 - x),
+    )
 }
 
 /// An x-y-z gantry wipes a 10 x 20 cm strip along y at 0.1 m/s with a 14 x 5 cm pad.
@@ -102,25 +113,39 @@ fn wipe(mass_scale: f64, k_env: f64, noise: f64, seed: u64) -> Result<WipeResult
     let mut ctrl = NricController::new(nominal, ccfg).unwrap();
     let z_c = -f_ref / 5000.0; // compressed height for the design stiffness
     let (t_down, t_settle, v) = (0.5, 0.5, 0.1);
-    let t_wipe = (y1 - y0) / v;
-    let t_end = t_down + t_settle + t_wipe + 0.6;
+    let t_wipe = 1.875 * (y1 - y0) / v; // min-jerk peaking at v
+    let t_end = t_down + t_settle + t_wipe + 1.2;
     let n = (t_end / DT) as usize;
     let (mut fmin, mut se, mut cnt) = (f64::INFINITY, 0.0, 0);
+    let (mut prev_tau, mut max_dtau) = (vec![0.0; 3], 0.0f64);
     for i in 0..n {
         let t = i as f64 * DT;
+        // smooth in position and velocity (a velocity step would be a torque step)
         let (mut q, mut qd) = ([0.0, y0, z_c], [0.0; 3]);
         let mut force = Some(task(f_ref));
         if t < t_down {
-            q[2] = z_up + (z_c - z_up) * t / t_down;
-            qd[2] = (z_c - z_up) / t_down;
+            let (s, ds) = smooth(t / t_down);
+            q[2] = z_up + (z_c - z_up) * s;
+            qd[2] = (z_c - z_up) * ds / t_down;
         } else if t < t_down + t_settle {
         } else if t < t_down + t_settle + t_wipe {
-            q[1] = y0 + v * (t - t_down - t_settle);
-            qd[1] = v;
+            let (s, ds) = smooth((t - t_down - t_settle) / t_wipe);
+            q[1] = y0 + (y1 - y0) * s;
+            qd[1] = (y1 - y0) * ds / t_wipe;
+        } else if t < t_down + t_settle + t_wipe + 0.6 {
+            // release: the force ramps down (0.47 s) and the hierarchy blends out while
+            // the joint path rises to the bare surface, where the force is zero
+            q[1] = y1;
+            force = None;
+            let (s, ds) = smooth((t - t_down - t_settle - t_wipe) / 0.35);
+            q[2] = z_c - z_c * s;
+            qd[2] = -z_c * ds / 0.35;
         } else {
             q[1] = y1;
             force = None;
-            q[2] = z_c + 0.03 * ((t - t_down - t_settle - t_wipe) / 0.3).min(1.0);
+            let (s, ds) = smooth((t - t_down - t_settle - t_wipe - 0.6) / 0.3);
+            q[2] = 0.03 * s;
+            qd[2] = 0.03 * ds / 0.3;
         }
         let r = Reference {
             q: &q,
@@ -129,6 +154,12 @@ fn wipe(mass_scale: f64, k_env: f64, noise: f64, seed: u64) -> Result<WipeResult
             force,
         };
         let rec = bed.tick(&mut ctrl, &r, DT)?;
+        if i > 0 {
+            for (a, b) in bed.torque().iter().zip(&prev_tau) {
+                max_dtau = max_dtau.max((a - b).abs());
+            }
+        }
+        prev_tau.copy_from_slice(bed.torque());
         // between the end of the ramp (0.4 s after touch-down at the latest) and lift-off
         if t > t_down + 0.4 && t < t_down + t_settle + t_wipe {
             fmin = fmin.min(rec.normal_force);
@@ -139,6 +170,7 @@ fn wipe(mass_scale: f64, k_env: f64, noise: f64, seed: u64) -> Result<WipeResult
     }
     let map = bed.powder.as_ref().unwrap();
     Ok(WipeResult {
+        max_torque_step: max_dtau,
         force_min: fmin,
         force_rms_error: (se / cnt as f64).sqrt(),
         coverage: map.coverage_pct(),
@@ -149,6 +181,17 @@ fn wipe(mass_scale: f64, k_env: f64, noise: f64, seed: u64) -> Result<WipeResult
 #[test]
 fn wiping_holds_the_force_and_covers_the_strip() {
     let r = wipe(1.1, 5000.0, 0.05, 1).unwrap();
+    eprintln!(
+        "largest torque step between ticks {:.3} N",
+        r.max_torque_step
+    );
+    // touch-down, ramp, wipe start and lift-off without jumps: the 10 N press and the
+    // 3 N of friction come and go over tens of ticks
+    assert!(
+        r.max_torque_step < 0.3,
+        "torque jump {} N",
+        r.max_torque_step
+    );
     eprintln!(
         "nominal: F min {:.2} N, rms err {:.3} N, coverage {:.2} %, removal {:.2} %",
         r.force_min, r.force_rms_error, r.coverage, r.removal
