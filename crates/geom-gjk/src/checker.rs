@@ -261,6 +261,8 @@ pub struct ArmChecker {
     /// on one link):
     /// `(start, end, centre, radius)`.
     groups: Vec<(usize, usize, nalgebra::Vector3<f64>, f64)>,
+    /// Where a run of one robot's groups starts: `(end group, centre, radius)`.
+    robot_spans: Vec<Option<(usize, nalgebra::Vector3<f64>, f64)>>,
     blocked: Option<CollisionPair>,
     reach: Vec<f64>,
     options: CheckerOptions,
@@ -443,6 +445,33 @@ impl ArmChecker {
             groups.push((i, j, c, r));
             i = j;
         }
+        // runs of groups of one robot, with a sphere around all of them
+        let mut robot_spans = vec![None; groups.len()];
+        let robot_of = |g: &(usize, usize, nalgebra::Vector3<f64>, f64)| match env[g.0].source {
+            EnvSource::Robot(r, _) => Some(r),
+            EnvSource::Object(_) => None,
+        };
+        let mut gi = 0;
+        while gi < groups.len() {
+            let mut gj = gi + 1;
+            if let Some(r) = robot_of(&groups[gi]) {
+                while gj < groups.len() && robot_of(&groups[gj]) == Some(r) {
+                    gj += 1;
+                }
+                let (mut lo, mut hi) = (groups[gi].2, groups[gi].2);
+                for g in &groups[gi..gj] {
+                    lo = lo.inf(&g.2);
+                    hi = hi.sup(&g.2);
+                }
+                let c = (lo + hi) / 2.0;
+                let rad = groups[gi..gj]
+                    .iter()
+                    .map(|g| (g.2 - c).norm() + g.3)
+                    .fold(0.0, f64::max);
+                robot_spans[gi] = Some((gj, c, rad));
+            }
+            gi = gj;
+        }
         let mut part_links: Vec<usize> = parts.iter().map(|p| p.link).collect();
         part_links.sort_unstable();
         part_links.dedup();
@@ -506,6 +535,7 @@ impl ArmChecker {
             i = j;
         }
         Ok(Self {
+            robot_spans,
             link_groups,
             link_pairs,
             part_links,
@@ -629,7 +659,24 @@ impl ArmChecker {
         }
         s.gflags.clear();
         s.gflags.resize(ng, 0.0);
-        for &(g0, g1, gc, gr) in &self.groups {
+        let mut gi = 0;
+        while gi < self.groups.len() {
+            let (g0, g1, gc, gr) = self.groups[gi];
+            let here = gi;
+            gi += 1;
+            if let Some((end, sc, sr)) = self.robot_spans[here] {
+                // one sphere around the whole robot first
+                let mut any = false;
+                for (((x, y), z), r) in s.gx.iter().zip(&s.gy).zip(&s.gz).zip(&s.gr) {
+                    let (dx, dy, dz) = (x - sc.x, y - sc.y, z - sc.z);
+                    let rr = r + sr;
+                    any |= dx * dx + dy * dy + dz * dz <= rr * rr;
+                }
+                if !any {
+                    gi = end;
+                    continue;
+                }
+            }
             if g1 - g0 > 1 {
                 // one sphere around the whole group first
                 let mut any = false;
