@@ -270,12 +270,14 @@ impl PowderMap {
         self.blocked.iter().filter(|b| **b).count()
     }
     /// Whether cell `(i, j)` was wiped.
-    pub fn is_wiped(&self, i: usize, j: usize) -> bool {
-        self.wiped[j * self.nx + i]
+    /// `None` outside the grid.
+    pub fn is_wiped(&self, i: usize, j: usize) -> Option<bool> {
+        (i < self.nx && j < self.ny).then(|| self.wiped[j * self.nx + i])
     }
     /// Remaining dirt of cell `(i, j)` in `[0, 1]`.
-    pub fn dirt(&self, i: usize, j: usize) -> f64 {
-        self.dirt[j * self.nx + i]
+    /// `None` outside the grid.
+    pub fn dirt(&self, i: usize, j: usize) -> Option<f64> {
+        (i < self.nx && j < self.ny).then(|| self.dirt[j * self.nx + i])
     }
 }
 
@@ -373,7 +375,8 @@ mod tests {
         assert!((map.coverage_free_pct() - 100.0).abs() < 1e-9);
         let c = map.cell_centre(25, 175); // (0.001, 0.101): under the obstacle
         assert!(c.y > 0.09 && c.y < 0.11);
-        assert_eq!(map.dirt(25, 175), 1.0);
-        assert!(!map.is_wiped(25, 175));
+        assert_eq!(map.dirt(25, 175), Some(1.0));
+        assert_eq!(map.dirt(50, 0), None);
+        assert_eq!(map.is_wiped(25, 175), Some(false));
     }
 }
