@@ -305,18 +305,23 @@ pub fn project<C: ?Sized + Constraint>(
             return true;
         }
         c.jacobian(q, &mut scratch.jac);
-        scratch
-            .jac
-            .mul_to(&scratch.jac.transpose(), &mut scratch.jjt);
-        // A tiny damping keeps a rank-deficient J J^T solvable.
-        for i in 0..k {
-            scratch.jjt[(i, i)] += 1e-12;
-            scratch.y[i] = scratch.f[i];
+        // J J^T plus a tiny damping that keeps a rank-deficient J solvable; no
+        // temporaries (the transpose is not formed).
+        for r in 0..k {
+            for col in r..k {
+                let mut v = 0.0;
+                for j in 0..n {
+                    v += scratch.jac[(r, j)] * scratch.jac[(col, j)];
+                }
+                scratch.jjt[(r, col)] = v;
+                scratch.jjt[(col, r)] = v;
+            }
+            scratch.jjt[(r, r)] += 1e-12;
+            scratch.y[r] = scratch.f[r];
         }
-        let Some(chol) = scratch.jjt.clone_owned().cholesky() else {
+        if !cholesky_solve_in_place(&mut scratch.jjt, &mut scratch.y) {
             return false;
-        };
-        chol.solve_mut(&mut scratch.y);
+        }
         for (j, qj) in q.iter_mut().enumerate() {
             let mut d = 0.0;
             for i in 0..k {
@@ -330,6 +335,46 @@ pub fn project<C: ?Sized + Constraint>(
     }
     c.residual(q, &mut scratch.f);
     inf_norm(&scratch.f) <= goal
+}
+
+/// Solves `A y = b` for symmetric positive definite `A` (k x k) in place: `A` is
+/// overwritten by its Cholesky factor, `y` holds `b` on entry and the solution on exit.
+/// No allocation. Returns false when `A` is not positive definite.
+fn cholesky_solve_in_place(a: &mut DMatrix<f64>, y: &mut DVector<f64>) -> bool {
+    let k = a.nrows();
+    for j in 0..k {
+        let mut d = a[(j, j)];
+        for p in 0..j {
+            d -= a[(j, p)] * a[(j, p)];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return false;
+        }
+        let d = d.sqrt();
+        a[(j, j)] = d;
+        for i in j + 1..k {
+            let mut v = a[(i, j)];
+            for p in 0..j {
+                v -= a[(i, p)] * a[(j, p)];
+            }
+            a[(i, j)] = v / d;
+        }
+    }
+    for i in 0..k {
+        let mut v = y[i];
+        for p in 0..i {
+            v -= a[(i, p)] * y[p];
+        }
+        y[i] = v / a[(i, i)];
+    }
+    for i in (0..k).rev() {
+        let mut v = y[i];
+        for p in i + 1..k {
+            v -= a[(p, i)] * y[p];
+        }
+        y[i] = v / a[(i, i)];
+    }
+    true
 }
 
 /// Rotation vector of `r` (angle times unit axis), accurate near zero.
@@ -492,6 +537,18 @@ mod tests {
         assert!(c.is_satisfied(&q));
         let p = c.tool_pose(&q).expect("fk").translation.vector;
         assert!((p.y - 0.5).abs() < 1e-6, "{p}");
+    }
+
+    #[test]
+    fn in_place_cholesky_solves_a_spd_system() {
+        let m = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0]);
+        let b = DVector::from_vec(vec![1.0, -2.0, 0.5]);
+        let mut a = m.clone();
+        let mut y = b.clone();
+        assert!(cholesky_solve_in_place(&mut a, &mut y));
+        assert!((&m * &y - &b).norm() < 1e-12);
+        let mut bad = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
+        assert!(!cholesky_solve_in_place(&mut bad, &mut DVector::zeros(2)));
     }
 
     #[test]

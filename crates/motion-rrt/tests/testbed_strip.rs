@@ -65,6 +65,7 @@ fn indy7_wipes_hundred_seeded_testbed_strips() {
     let mut rng = Pcg64::seed_from_u64(2026);
     let mut times = Vec::new();
     let mut solved = 0;
+    let mut cartesian = 0;
     for i in 0..100 {
         let s = &strips[(uniform01(&mut rng) * strips.len() as f64) as usize % strips.len()];
         let dir = s.direction();
@@ -130,11 +131,12 @@ fn indy7_wipes_hundred_seeded_testbed_strips() {
             "strip {i} ends off its end point"
         );
         solved += 1;
+        cartesian += usize::from(plan.strategy == motion_rrt::StripStrategy::Cartesian);
     }
     times.sort_by(f64::total_cmp);
     let median = times[times.len() / 2];
     println!(
-        "testbed strips: {solved}/100 solved, median {median:.3} ms, p95 {:.3} ms, max {:.3} ms",
+        "testbed strips: {solved}/100 solved ({cartesian} by the Cartesian strategy), median {median:.3} ms, p95 {:.3} ms, max {:.3} ms",
         times[94], times[99]
     );
     assert_eq!(solved, 100);
