@@ -7,23 +7,26 @@
 //! query is forward kinematics plus geometry, with no world transform per link.
 //!
 //! **The check, in three stages.**
-//! 1. Broad phase: a bounding sphere per primitive, tested against every environment
-//!    item's bounding sphere in a struct-of-arrays loop the compiler vectorises, and per
-//!    self-collision pair.
-//! 2. Conservative fast path: for the pairs the broad phase keeps, outer approximations
-//!    prove separation where they can: segment-segment distance for capsules, spheres
-//!    and cylinders (a cylinder inside its capsule), covering spheres against exact
-//!    oriented-box distance for boxes, bounding spheres for hulls. Each is a lower
-//!    bound of the true distance.
-//! 3. Exact: whatever stage 2 cannot prove goes to parry3d-f64's GJK (an
-//!    intersection test, or a distance when a padding is set).
+//! 1. Broad phase, hierarchical: a sphere around the whole other robot, then one per
+//!    link of it; for each environment item, the arm's per-link spheres in a
+//!    struct-of-arrays loop the compiler vectorises (exact sphere-box distance against
+//!    boxes such as the table, sphere-sphere otherwise), then each primitive's bounding
+//!    sphere. Self pairs are grouped by link pair and culled by the link spheres first.
+//! 2. Conservative fast path on the pairs left: outer approximations prove separation
+//!    where they can (segment-segment distance for capsules, spheres and cylinders, a
+//!    cylinder standing inside its capsule; covering spheres against exact oriented-box
+//!    distance; bounding spheres for hulls), each a lower bound of the true distance.
+//!    Where both cores are the shapes themselves (sphere, capsule, box) an analytic
+//!    distance below the margin by [`crate::COLLISION_TOLERANCE`] (1e-6 m) settles a
+//!    collision without parry.
+//! 3. Exact: everything else goes to parry3d-f64's GJK (an intersection test, or a
+//!    distance when a padding is set).
 //!
-//! **Margin.** A configuration is reported free only when every checked pair is proven
-//! more than `padding` apart (default 0) by stage 2 with `padding + 1e-9 m`
-//! ([`crate::FAST_PATH_EPSILON`]) to spare, or found so by parry. Stage 2 only proves
-//! separation, never collision, so "free" implies free in the exact (parry) model, and
-//! every reported collision is parry's.
-//!
+//! **Margin.** A pair is called free by the fast path only when an outer bound is more
+//! than `padding + 1e-7 m` ([`crate::FAST_PATH_EPSILON`]) from the other shape, so a
+//! configuration reported free is free in the exact (parry) model; the seeded tests check
+//! it on 1e4 (always) and 1e5 (`--ignored`) configurations of each test-bed arm.
+
 //! **Pairs not checked per query**: primitives that move with no joint against the
 //! environment (their status is constant: computed once at construction, a fixed
 //! primitive overlapping a static object is a mounting contact and ignored, overlapping
