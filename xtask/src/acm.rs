@@ -270,3 +270,35 @@ pub fn render(r: &AcmReport, args: &Args) -> String {
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(samples: usize, seed: u64) -> Args {
+        Args {
+            urdf: crate::repo_root().join("assets/robots/panda/panda.urdf"),
+            samples,
+            seed,
+            out: None,
+        }
+    }
+
+    #[test]
+    fn acm_is_deterministic_and_classifies_the_panda() {
+        let a = args(400, 7);
+        let r1 = compute(&a).expect("acm");
+        let r2 = compute(&a).expect("acm");
+        assert_eq!(render(&r1, &a), render(&r2, &a));
+        assert_eq!(r1.robot, "panda");
+        let reason = |x: &str, y: &str| r1.pairs.get(&(x.to_owned(), y.to_owned())).copied();
+        assert_eq!(reason("panda_link0", "panda_link1"), Some(Reason::Adjacent));
+        // adjacent through the frame-only panda_link8
+        assert_eq!(reason("panda_hand", "panda_link7"), Some(Reason::Adjacent));
+        // the hand can reach the upper arm: some pair is left to check
+        assert!(r1.checked > 0);
+        let text = render(&r1, &a);
+        assert!(text.contains("robot = \"panda\"") && text.contains("[[pair]]"));
+        assert!(compute(&args(0, 0)).is_err());
+    }
+}
