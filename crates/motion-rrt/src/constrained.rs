@@ -149,6 +149,7 @@ impl<C: ?Sized + Constraint> ProjectedRrtConnect<C> {
         cur: &mut [f64],
         next: &mut [f64],
         validator: &dyn MotionValidator,
+        termination: &Termination,
         stats: &mut PlanStats,
     ) -> Walk {
         let mut node = from;
@@ -156,6 +157,9 @@ impl<C: ?Sized + Constraint> ProjectedRrtConnect<C> {
         let mut travelled = 0.0;
         cur.copy_from_slice(tree.point(node));
         loop {
+            if termination.should_stop(stats.iterations) {
+                break;
+            }
             let d = dist2(cur, target).sqrt();
             if d <= cfg.delta {
                 stats.checks += 1;
@@ -257,7 +261,18 @@ impl<C: ?Sized + Constraint> MotionPlanner for ProjectedRrtConnect<C> {
             }
             let (near, _) = ta.nearest(sample);
             let grown = Self::walk(
-                ta, near, sample, config, c, limits, scratch, cur, next, validator, &mut stats,
+                ta,
+                near,
+                sample,
+                config,
+                c,
+                limits,
+                scratch,
+                cur,
+                next,
+                validator,
+                termination,
+                &mut stats,
             );
             let new = match grown {
                 Walk::Trapped => None,
@@ -272,7 +287,18 @@ impl<C: ?Sized + Constraint> MotionPlanner for ProjectedRrtConnect<C> {
                     ..config.clone()
                 };
                 if let Walk::Reached(j) = Self::walk(
-                    tb, from, sample, &cfg, c, limits, scratch, cur, next, validator, &mut stats,
+                    tb,
+                    from,
+                    sample,
+                    &cfg,
+                    c,
+                    limits,
+                    scratch,
+                    cur,
+                    next,
+                    validator,
+                    termination,
+                    &mut stats,
                 ) {
                     let (si, gi, st, gt) = if a_is_start {
                         (new, j, &*ta, &*tb)

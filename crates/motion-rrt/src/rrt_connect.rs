@@ -311,6 +311,10 @@ impl<S: StateSampler> RrtConnect<S> {
                 self.sample.copy_from_slice(ta.point(new));
                 let mut from = None;
                 loop {
+                    // A long connection must not overrun the deadline.
+                    if termination.should_stop(stats.iterations) {
+                        return None;
+                    }
                     match Self::extend(
                         tb,
                         &mut self.step,
