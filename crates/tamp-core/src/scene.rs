@@ -598,7 +598,10 @@ mass = 0.2
         let s = Scene::from_toml_str(TESTBED).expect("testbed parses");
         assert_eq!(s.robots.len(), 2);
         assert_eq!(s.robots[1].locked_joints.len(), 2);
-        assert_eq!(s.robot_with_role(RobotRole::Gripper).expect("gripper").name, "panda");
+        assert_eq!(
+            s.robot_with_role(RobotRole::Gripper).expect("gripper").name,
+            "panda"
+        );
         assert!((s.surface_height() - 0.01).abs() < 1e-12);
         let corners = s.region_corners();
         assert!((corners[0] - Point3::new(-0.15, -0.25, 0.01)).norm() < 1e-12);
