@@ -64,6 +64,45 @@ pub struct Arm {
     pub predictor: Option<ReachPredictor>,
     /// Base pose in the world.
     pub base: Pose,
+    /// Extent of the tool along its own x and y axes (m): for the wiper, the width it
+    /// sweeps across a strip and its length along it.
+    pub tool_extent: [f64; 2],
+}
+
+/// Extent along the tool's x and y axes of the box primitives rigidly attached to the
+/// tool link (the pad, its holder), in the tool frame at `q`.
+fn tool_extent(
+    collider: &RobotCollider,
+    model: &RobotModel,
+    tool_link: usize,
+    q: &[f64],
+) -> Result<[f64; 2]> {
+    let mut poses = vec![Pose::identity(); model.num_links()];
+    model.link_poses(q, &mut poses)?;
+    let inv = poses[tool_link].inverse();
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    for p in collider.parts() {
+        if !collider.rigidly_attached(p.link, tool_link) {
+            continue;
+        }
+        if let Shape::Box { half_extents: h } = p.collider.shape() {
+            let local = inv * poses[p.link] * p.origin;
+            for c in 0..8 {
+                let corner = nalgebra::Point3::new(
+                    if c & 1 == 0 { -h.x } else { h.x },
+                    if c & 2 == 0 { -h.y } else { h.y },
+                    if c & 4 == 0 { -h.z } else { h.z },
+                );
+                let w = local * corner;
+                for (k, v) in [w.x, w.y].into_iter().enumerate() {
+                    lo[k] = lo[k].min(v);
+                    hi[k] = hi[k].max(v);
+                }
+            }
+        }
+    }
+    Ok([0, 1].map(|k| if hi[k] > lo[k] { hi[k] - lo[k] } else { 0.0 }))
 }
 
 /// The scene with both arms loaded.
@@ -113,6 +152,7 @@ fn load_arm(scene: &Scene, assets: &Path, role: RobotRole, models_dir: &Path) ->
         .link_index(&spec.tool_link)
         .ok_or_else(|| anyhow!("{}: no tool link `{}`", spec.name, spec.tool_link))?;
     let tool = ToolModel::from_robot(&collider, &spec.tool_link, &spec.home)?;
+    let tool_extent = tool_extent(&collider, &model, tool_link, &spec.home)?;
     let ik = IkSolver::new(model.clone(), &spec.tool_link, IkConfig::default())?;
     let touch_links = match role {
         RobotRole::Gripper => model
@@ -142,6 +182,7 @@ fn load_arm(scene: &Scene, assets: &Path, role: RobotRole, models_dir: &Path) ->
         touch_links,
         predictor,
         base: spec.base_pose(),
+        tool_extent,
     })
 }
 
@@ -272,7 +313,20 @@ impl<'a> TestbedGeometry<'a> {
         let (wiper_world, robots, obstacles) =
             build_world(bed, spec, PAD_ALLOWANCE, |_| OBSTACLE_SHRINK)?;
         let (gripper_world, _, _) = build_world(bed, spec, 0.0, |_| OBSTACLE_SHRINK)?;
-        let strips = scene.strips();
+        // the wiper sweeps its own footprint: its width across the strip, which may
+        // exceed the strip's, and half its length beyond each end
+        let [wiper_width, wiper_length] = bed.arm(ArmId::Wiper).tool_extent;
+        let strips: Vec<_> = scene
+            .strips()
+            .into_iter()
+            .map(|mut s| {
+                let d = s.direction() * (wiper_length / 2.0);
+                s.start -= d;
+                s.end += d;
+                s.width = s.width.max(wiper_width);
+                s
+            })
+            .collect();
         let swept = strips
             .iter()
             .map(|s| SweptBox::new(s, spec.swept_height))
