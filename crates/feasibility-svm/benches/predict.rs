@@ -1,9 +1,12 @@
 //! Per-query prediction time of the fast f32 path and the f64 reference path, for
-//! models of 1,000 to 4,000 support vectors in the 7-column sin/cos encoding.
+//! models of 1,000 to 4,000 support vectors in the 7-column sin/cos encoding, and of
+//! the committed models (`assets/models/*-reach.json`) from tool pose to answer.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use feasibility_svm::{FastRbf, RbfSvm, Scaler};
+use feasibility_svm::{FastRbf, RbfSvm, ReachPredictor, Scaler};
+use nalgebra::{Isometry3, Vector3};
 use std::hint::black_box;
+use tamp_core::FeasibilityPredictor;
 
 fn lcg(state: &mut u64) -> f64 {
     *state = state
@@ -36,6 +39,31 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 i = (i + 1) % queries.len();
                 black_box(svm.decision(black_box(&queries[i])))
+            })
+        });
+    }
+    g.finish();
+
+    let mut g = c.benchmark_group("reach_predict");
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/models");
+    for robot in ["indy7", "panda"] {
+        let Ok(text) = std::fs::read_to_string(dir.join(format!("{robot}-reach.json"))) else {
+            continue;
+        };
+        let p = ReachPredictor::from_json(&text).expect("committed model");
+        let mut s = 11u64;
+        let poses: Vec<Isometry3<f64>> = (0..256)
+            .map(|_| {
+                let t = Vector3::new(lcg(&mut s), lcg(&mut s), 0.5 + 0.5 * lcg(&mut s));
+                Isometry3::new(t, 3.0 * Vector3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)))
+            })
+            .collect();
+        let mut i = 0;
+        let id = format!("{robot}_{}sv", p.n_sv());
+        g.bench_function(BenchmarkId::new("pose_to_answer", id), |b| {
+            b.iter(|| {
+                i = (i + 1) % poses.len();
+                black_box(p.predict(black_box(&poses[i])))
             })
         });
     }
