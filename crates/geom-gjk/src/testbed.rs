@@ -8,12 +8,11 @@
 use crate::robot::RobotCollider;
 use crate::world::{CollisionWorld, ObjectId, RobotId};
 use crate::{Error, Result};
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use std::collections::BTreeMap;
 use std::sync::Arc;
-use tamp_core::planning::uniform01;
+use tamp_core::Shape;
 use tamp_core::scene::Scene;
-use tamp_core::{Pose, Shape};
+use tamp_core::task::{ObstacleSpec, SceneTaskError, random_obstacles};
 
 /// Name of the table object.
 pub const TABLE: &str = "table";
@@ -76,76 +75,42 @@ impl Testbed {
     }
 
     /// Places the scene's obstacles (`obstacles.count` of each type) at random on the
-    /// target region: upright, random yaw, wholly inside the region, at least
-    /// `obstacles.min_gap` apart. Names are `<type><k>` (`A0`, `A1`, `B0`, ...).
+    /// target region with [`tamp_core::task::random_obstacles`]: upright, random yaw,
+    /// wholly inside the region, at least `obstacles.min_gap` apart. Names are
+    /// `<type><k>` (`A1`, `A2`, `B1`, ...).
     pub fn place_obstacles(
         &mut self,
         scene: &Scene,
         rng: &mut dyn tamp_core::rand::Rng,
     ) -> Result<()> {
-        let top = scene.surface_height();
-        let (u, v) = scene.region_axes();
-        let half = [scene.region.size[0] / 2.0, scene.region.size[1] / 2.0];
-        let rc = scene.region.center;
-        for (ty, n) in &scene.obstacles.count {
-            let spec = scene
-                .obstacles
-                .types
-                .get(ty)
-                .ok_or_else(|| Error::UnknownObject {
-                    what: format!("obstacle type `{ty}`"),
-                })?;
-            let h = Vector3::from(spec.size) / 2.0;
-            let shape = Shape::Box { half_extents: h };
-            for k in 0..*n {
-                let name = format!("{ty}{k}");
-                let mut placed = None;
-                for _ in 0..10_000 {
-                    let yaw = (uniform01(rng) * 2.0 - 1.0) * std::f64::consts::PI;
-                    let a = (uniform01(rng) * 2.0 - 1.0) * half[0];
-                    let b = (uniform01(rng) * 2.0 - 1.0) * half[1];
-                    let c = Vector3::new(rc[0], rc[1], top + h.z) + u * a + v * b;
-                    let pose = Isometry3::from_parts(
-                        Translation3::from(c),
-                        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw),
-                    );
-                    if !footprint_in_region(scene, &pose, &h) {
-                        continue;
-                    }
-                    let collider = crate::Collider::new(&name, &shape)?;
-                    let clash = self.world.shape_within(
-                        &collider,
-                        &pose,
-                        scene.obstacles.min_gap,
-                        crate::ObjectFilter::obstacles(&[]),
-                    )?;
-                    if !clash {
-                        placed = Some(pose);
-                        break;
-                    }
-                }
-                let pose = placed.ok_or_else(|| Error::BadParameter {
-                    what: "obstacles.count",
-                    value: f64::from(*n),
-                    expected: "few enough obstacles to fit the region with min_gap",
-                })?;
-                let id = self.world.add_movable(&name, &shape, pose)?;
-                self.obstacles.push(id);
-            }
+        let counts: Vec<(&str, u32)> = scene
+            .obstacles
+            .count
+            .iter()
+            .map(|(k, n)| (k.as_str(), *n))
+            .collect();
+        let obstacles = random_obstacles(scene, &counts, rng).map_err(|e| match e {
+            SceneTaskError::UnknownType(t) => Error::UnknownObject {
+                what: format!("obstacle type `{t}`"),
+            },
+            _ => Error::BadParameter {
+                what: "obstacles.count",
+                value: counts.iter().map(|(_, n)| f64::from(*n)).sum(),
+                expected: "few enough obstacles to fit the region with min_gap",
+            },
+        })?;
+        self.add_obstacles(&obstacles)
+    }
+
+    /// Adds box obstacles at their initial poses as movable objects.
+    pub fn add_obstacles(&mut self, obstacles: &[ObstacleSpec]) -> Result<()> {
+        for o in obstacles {
+            let shape = Shape::Box {
+                half_extents: o.size / 2.0,
+            };
+            let id = self.world.add_movable(&o.name, &shape, o.initial)?;
+            self.obstacles.push(id);
         }
         Ok(())
     }
-}
-
-fn footprint_in_region(scene: &Scene, pose: &Pose, h: &Vector3<f64>) -> bool {
-    let (u, v) = scene.region_axes();
-    let c = Vector3::new(scene.region.center[0], scene.region.center[1], 0.0);
-    let half = [scene.region.size[0] / 2.0, scene.region.size[1] / 2.0];
-    [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
-        .iter()
-        .all(|(sx, sy)| {
-            let p = pose * nalgebra::Point3::new(sx * h.x, sy * h.y, 0.0);
-            let d = Vector3::new(p.x, p.y, 0.0) - c;
-            d.dot(&u).abs() <= half[0] && d.dot(&v).abs() <= half[1]
-        })
 }
