@@ -16,11 +16,21 @@ fn repo_root() -> PathBuf {
 fn metadata() -> Value {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = Command::new(cargo)
-        .args(["metadata", "--format-version", "1", "--no-deps", "--offline"])
+        .args([
+            "metadata",
+            "--format-version",
+            "1",
+            "--no-deps",
+            "--offline",
+        ])
         .current_dir(repo_root())
         .output()
         .expect("cargo metadata runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("cargo metadata prints JSON")
 }
 
@@ -64,7 +74,10 @@ fn library_crates_depend_only_on_tamp_core() {
             );
         }
     }
-    assert!(checked >= 8, "expected the eight library crates, found {checked}");
+    assert!(
+        checked >= 8,
+        "expected the eight library crates, found {checked}"
+    );
 }
 
 #[test]
@@ -78,7 +91,11 @@ fn every_crate_uses_workspace_lints_and_has_a_readme() {
             "{} must inherit the workspace lints",
             dir.display()
         );
-        assert!(dir.join("README.md").exists(), "{} needs a README.md", dir.display());
+        assert!(
+            dir.join("README.md").exists(),
+            "{} needs a README.md",
+            dir.display()
+        );
     }
 }
 
@@ -112,5 +129,8 @@ fn every_source_file_starts_with_a_module_doc() {
             !(first.starts_with("//!") || first.starts_with("#![doc"))
         })
         .collect();
-    assert!(missing.is_empty(), "files without a `//!` header: {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "files without a `//!` header: {missing:?}"
+    );
 }

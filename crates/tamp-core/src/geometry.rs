@@ -64,10 +64,7 @@ impl Shape {
                 half_length,
                 radius,
             } => (half_length * half_length + radius * radius).sqrt(),
-            Shape::Convex { points } => points
-                .iter()
-                .map(|p| p.coords.norm())
-                .fold(0.0, f64::max),
+            Shape::Convex { points } => points.iter().map(|p| p.coords.norm()).fold(0.0, f64::max),
         }
     }
 

@@ -79,7 +79,10 @@ impl Kinematics for TwoLinkArm {
         let [o, p1, p2] = self.points(q);
         let z = Vector3::z_axis();
         poses[0] = Pose::identity();
-        poses[1] = Pose::from_parts(Translation3::from(o), UnitQuaternion::from_axis_angle(&z, q[0]));
+        poses[1] = Pose::from_parts(
+            Translation3::from(o),
+            UnitQuaternion::from_axis_angle(&z, q[0]),
+        );
         let r12 = UnitQuaternion::from_axis_angle(&z, q[0] + q[1]);
         poses[2] = Pose::from_parts(Translation3::from(p1), r12);
         poses[3] = Pose::from_parts(Translation3::from(p2), r12);
@@ -150,7 +153,10 @@ impl Dynamics for TwoLinkArm {
         let [m1, m2] = self.masses;
         let s2 = q[1].sin();
         let h = m2 * l1 * l2 * s2;
-        let c = [-h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]), h * qd[0] * qd[0]];
+        let c = [
+            -h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]),
+            h * qd[0] * qd[0],
+        ];
         let c1 = q[0].cos();
         let c12 = (q[0] + q[1]).cos();
         let g = [
@@ -219,18 +225,25 @@ impl StateValidator for DiscWorld {
         self.dof
     }
     fn is_valid(&self, q: &[f64]) -> bool {
-        self.checks.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.checks
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         q.len() == self.dof
             && q.iter().all(|x| x.is_finite() && (-1.0..=1.0).contains(x))
-            && self.obstacles.iter().all(|(c, r)| {
-                c.iter().zip(q).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() > r * r
-            })
+            && self
+                .obstacles
+                .iter()
+                .all(|(c, r)| c.iter().zip(q).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() > r * r)
     }
 }
 
 impl MotionValidator for DiscWorld {
     fn check_motion(&self, a: &[f64], b: &[f64]) -> MotionCheck {
-        let d = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
+        let d = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y) * (x - y))
+            .sum::<f64>()
+            .sqrt();
         let steps = ((d / self.resolution).ceil() as usize).max(1);
         let mut q = vec![0.0; self.dof];
         let mut last = 0.0;
@@ -265,8 +278,8 @@ mod tests {
     #[test]
     fn two_link_arm_dynamics_identities_hold() {
         let arm = TwoLinkArm::new([0.7, 0.4], [2.0, 1.0], 9.81);
-        let r = check_dynamics_identities(&arm, &[0.3, -1.1], &[0.5, -2.0], &[1.0, 0.2], 1e-6)
-            .unwrap();
+        let r =
+            check_dynamics_identities(&arm, &[0.3, -1.1], &[0.5, -2.0], &[1.0, 0.2], 1e-6).unwrap();
         assert!(r.mass_asymmetry < 1e-14);
         assert!(r.mass_min_eigenvalue > 0.0);
         assert!(r.rnea_residual < 1e-12);

@@ -9,8 +9,8 @@ mod model_checks;
 mod planner;
 
 pub use doubles::{DiscWorld, TwoLinkArm};
-pub use planner::{PlaneConstraint, PlannerCase, PlannerReport, PlannerSuite, SerialArm};
 pub use model_checks::{
-    check_dynamics_identities, check_jacobian_fd, DynamicsReport, JacobianReport,
+    DynamicsReport, JacobianReport, check_dynamics_identities, check_jacobian_fd,
 };
+pub use planner::{PlaneConstraint, PlannerCase, PlannerReport, PlannerSuite, SerialArm};
 pub mod task_double;

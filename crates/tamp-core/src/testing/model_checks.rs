@@ -60,8 +60,9 @@ pub fn check_jacobian_fd<K: Kinematics + ?Sized>(
         let dr = rotation_log(&(plus.rotation * minus.rotation.inverse())) / (2.0 * h);
         for r in 0..3 {
             report.max_linear_error = report.max_linear_error.max((jac[(r, i)] - dp[r]).abs());
-            report.max_angular_error =
-                report.max_angular_error.max((jac[(r + 3, i)] - dr[r]).abs());
+            report.max_angular_error = report
+                .max_angular_error
+                .max((jac[(r + 3, i)] - dr[r]).abs());
         }
     }
     Ok(report)
