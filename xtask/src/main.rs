@@ -28,16 +28,16 @@ enum Command {
     Kin(kin::Args),
     /// Plan MotionBenchMaker problems with RRT-Connect: per-scene solve rate and timings.
     BenchMbm(bench_mbm::Args),
-    /// Label reachability data by planning, train the per-robot SVMs, print Table 1.
-    TrainSvm(train_svm::Args),
-    /// Plan whole clear-and-wipe jobs with and without feasibility prediction: Table 2.
-    BenchPlan(bench_plan::Args),
     /// Simulate the Indy7 wiping one strip under NRIC force control; figures as JSON, force plot as SVG.
     WipeStrip(wipe_strip::Args),
     /// Sample a URDF's configurations and write its allowed-collision list (sidecar format).
     Acm(acm::Args),
     /// Time geom-gjk's configuration check and task rules in the test bed; table and JSON.
     BenchCollision(bench_collision::Args),
+    /// Label reachability data by planning, train the per-robot SVMs, print Table 1.
+    TrainSvm(train_svm::Args),
+    /// Plan whole clear-and-wipe jobs with and without feasibility prediction: Table 2.
+    BenchPlan(bench_plan::Args),
 }
 
 /// The repository root (the parent of this crate's folder).
@@ -51,10 +51,10 @@ fn main() -> Result<()> {
     match cli.command {
         Command::Kin(args) => kin::run(args),
         Command::BenchMbm(args) => bench_mbm::run(args),
-        Command::TrainSvm(args) => train_svm::run(args),
-        Command::BenchPlan(args) => bench_plan::run(args),
         Command::WipeStrip(args) => wipe_strip::run(args),
         Command::Acm(args) => acm::run(args),
         Command::BenchCollision(args) => bench_collision::run(args),
+        Command::TrainSvm(args) => train_svm::run(args),
+        Command::BenchPlan(args) => bench_plan::run(args),
     }
 }
