@@ -20,7 +20,7 @@ use geom_gjk::{
 use kin_urdf::{IkConfig, IkSolver, RobotModel};
 use motion_rrt::{StripConfig, StripPlanner as LinePlanner, ToolLineConstraint};
 use nalgebra::Vector3;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 use tamp_core::planning::{MotionCheck, MotionValidator, PlanError, StateValidator, Termination};
 use tamp_core::rand::Rng;
@@ -109,8 +109,6 @@ fn tool_extent(
 pub struct Testbed {
     /// The scene file's contents.
     pub scene: Scene,
-    /// The folder the scene's paths are relative to.
-    pub assets: PathBuf,
     /// The arms, by [`ArmId::index`].
     pub arms: [Arm; 2],
     /// The geometric feasibility rules of the surface and strips.
@@ -201,7 +199,6 @@ impl Testbed {
         let rules = TaskRules::from_scene(&scene)?;
         Ok(Self {
             scene,
-            assets,
             arms: [wiper, gripper],
             rules,
         })
@@ -388,16 +385,6 @@ impl<'a> TestbedGeometry<'a> {
             }
         }
         Ok(())
-    }
-
-    /// The obstacles' ids in the worlds, index-aligned with the job's obstacles.
-    pub fn obstacle_ids(&self) -> &[ObjectId] {
-        &self.obstacles
-    }
-
-    /// The robots' ids in the worlds, by [`ArmId::index`].
-    pub fn robot_ids(&self) -> [RobotId; 2] {
-        self.robots
     }
 }
 
