@@ -176,7 +176,7 @@ impl RbfSvm {
 }
 
 /// Lanes of one block of the fast path.
-pub const LANES: usize = 8;
+pub const LANES: usize = 32;
 
 /// Coefficients of a degree-5 polynomial for `2^f` on `[-0.5, 0.5]` (least squares
 /// in the relative error on Chebyshev nodes; relative error below 1e-7 in exact
@@ -378,7 +378,7 @@ mod tests {
     #[test]
     fn exp2_matches_std_to_f32_precision() {
         let mut worst = 0.0f64;
-        for i in 0..25_000 {
+        for i in 0..200_000 / LANES {
             let d2: [f32; LANES] = std::array::from_fn(|l| (i * LANES + l) as f32 * 6e-4); // 0 .. 120
             let got = exp2_neg_lanes(&d2);
             for l in 0..LANES {
@@ -387,7 +387,9 @@ mod tests {
             }
         }
         assert!(worst < 3e-7, "worst relative error {worst}");
-        let e = exp2_neg_lanes(&[0.0, 200.0, 1.0, 0.5, 3.0, 1e30, f32::INFINITY, 2.0]);
+        let mut d2 = [2.0f32; LANES];
+        d2[..7].copy_from_slice(&[0.0, 200.0, 1.0, 0.5, 3.0, 1e30, f32::INFINITY]);
+        let e = exp2_neg_lanes(&d2);
         assert!((e[0] - 1.0).abs() < 2e-7);
         assert!((e[2] - 0.5).abs() < 1e-7);
         // Far away: clamped to 2^-125, never 0, never garbage.
