@@ -341,39 +341,10 @@ pub fn project<C: ?Sized + Constraint>(
 /// overwritten by its Cholesky factor, `y` holds `b` on entry and the solution on exit.
 /// No allocation. Returns false when `A` is not positive definite.
 fn cholesky_solve_in_place(a: &mut DMatrix<f64>, y: &mut DVector<f64>) -> bool {
-    let k = a.nrows();
-    for j in 0..k {
-        let mut d = a[(j, j)];
-        for p in 0..j {
-            d -= a[(j, p)] * a[(j, p)];
-        }
-        if d.is_nan() || d <= 0.0 {
-            return false;
-        }
-        let d = d.sqrt();
-        a[(j, j)] = d;
-        for i in j + 1..k {
-            let mut v = a[(i, j)];
-            for p in 0..j {
-                v -= a[(i, p)] * a[(j, p)];
-            }
-            a[(i, j)] = v / d;
-        }
+    if !tamp_core::linalg::cholesky_in_place(a) {
+        return false;
     }
-    for i in 0..k {
-        let mut v = y[i];
-        for p in 0..i {
-            v -= a[(i, p)] * y[p];
-        }
-        y[i] = v / a[(i, i)];
-    }
-    for i in (0..k).rev() {
-        let mut v = y[i];
-        for p in i + 1..k {
-            v -= a[(p, i)] * y[p];
-        }
-        y[i] = v / a[(i, i)];
-    }
+    tamp_core::linalg::cholesky_solve(a, y);
     true
 }
 

@@ -5,6 +5,7 @@ pub mod control;
 pub mod error;
 pub mod feasibility;
 pub mod geometry;
+pub mod linalg;
 pub mod model;
 pub mod planning;
 pub mod scene;

@@ -3,7 +3,6 @@
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 mod error;
-mod linalg;
 mod mismatch;
 pub mod obstacles;
 pub mod plant;

@@ -2,9 +2,9 @@
 //! limits and the wiper pad's compliant contact with the surface, integrated by
 //! semi-implicit Euler at a fixed substep.
 
-use crate::linalg::{cholesky_in_place, cholesky_solve};
 use crate::{Error, Result};
 use nalgebra::{DMatrix, DVector, Matrix6xX, Point3, Vector3, Vector6};
+use tamp_core::linalg::{cholesky_in_place, cholesky_solve};
 use tamp_core::{Dynamics, Plant, Pose};
 
 /// Joint friction the controller's model does not have: `tau_f = -b qd - c tanh(qd / v_c)`.
