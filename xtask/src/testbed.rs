@@ -41,6 +41,8 @@ pub const CONTACT_SHRINK: f64 = 0.006;
 /// Height above the surface of the space the wiper needs over a strip, which the
 /// gripper arm must keep out of for the strip to be wiped (m).
 pub const WIPER_SPACE_HEIGHT: f64 = 0.25;
+/// Random restarts of one IK call in the task planner.
+pub const IK_ATTEMPTS: u32 = 8;
 
 /// One arm of the test bed.
 pub struct Arm {
@@ -151,7 +153,13 @@ fn load_arm(scene: &Scene, assets: &Path, role: RobotRole, models_dir: &Path) ->
         .ok_or_else(|| anyhow!("{}: no tool link `{}`", spec.name, spec.tool_link))?;
     let tool = ToolModel::from_robot(&collider, &spec.tool_link, &spec.home)?;
     let tool_extent = tool_extent(&collider, &model, tool_link, &spec.home)?;
-    let ik = IkSolver::new(model.clone(), &spec.tool_link, IkConfig::default())?;
+    // few restarts: the task planner samples many targets and an unreachable one
+    // should fail fast; a reachable one converges in the first few
+    let ik = IkSolver::new(
+        model.clone(),
+        &spec.tool_link,
+        IkConfig::default().with_attempts(IK_ATTEMPTS),
+    )?;
     let touch_links = match role {
         RobotRole::Gripper => model
             .link_names()
