@@ -784,8 +784,14 @@ impl<'a> TaskPlanner<'a> {
         {
             let t0 = Instant::now();
             let base_inv = self.spec.arms[arm.index()].base.inverse();
+            // a grasp is reached through its pre-grasp pose: both must be reachable
+            let pre = match t {
+                Transition::Grasp { .. } => Some(self.backed_off(&targets[0])),
+                _ => None,
+            };
             let ok = targets
                 .iter()
+                .chain(pre.iter())
                 .all(|p| pred.predict(&(base_inv * p)).feasible);
             record(&mut stats.robot_scope, t0, ok, true);
             if !ok {
