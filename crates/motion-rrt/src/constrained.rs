@@ -14,7 +14,7 @@
 
 use crate::constraint::{KinScratch, ProjectScratch, ToolLineConstraint, project, track_pose};
 use crate::rrt_connect::check_problem;
-use crate::tree::{ROOT, Tree, dist2};
+use crate::tree::{ROOT, Tree, dist2, joined_path};
 use crate::{Error, Result};
 use nalgebra::Vector3;
 use rand::Rng;
@@ -300,18 +300,7 @@ impl<C: ?Sized + Constraint> MotionPlanner for ProjectedRrtConnect<C> {
                     termination,
                     &mut stats,
                 ) {
-                    let (si, gi, st, gt) = if a_is_start {
-                        (new, j, &*ta, &*tb)
-                    } else {
-                        (j, new, &*tb, &*ta)
-                    };
-                    let mut path = Vec::new();
-                    st.trace(si, &mut path);
-                    path.reverse();
-                    let mut rest = Vec::new();
-                    let root = gt.trace(gi, &mut rest);
-                    // The connection node appears in both trees: keep one copy.
-                    path.extend(rest.into_iter().skip(1));
+                    let (path, root) = joined_path(ta, new, tb, j, a_is_start);
                     stats.time = t0.elapsed();
                     return Ok(Solution {
                         path,

@@ -2,7 +2,7 @@
 //! start and one at every valid goal, grown toward random samples and toward each other.
 
 use crate::simplify::{SimplifyConfig, simplify};
-use crate::tree::{ROOT, Tree, dist2};
+use crate::tree::{ROOT, Tree, dist2, joined_path};
 use crate::{Error, Result};
 use rand::Rng;
 use std::time::Instant;
@@ -327,18 +327,7 @@ impl<S: StateSampler> RrtConnect<S> {
                         Extend::Trapped => break,
                         Extend::Advanced(i) => from = Some(i),
                         Extend::Reached(j) => {
-                            let (si, gi, st, gt) = if a_is_start {
-                                (new, j, &*ta, &*tb)
-                            } else {
-                                (j, new, &*tb, &*ta)
-                            };
-                            let mut path = Vec::new();
-                            st.trace(si, &mut path);
-                            path.reverse();
-                            let mut rest = Vec::new();
-                            let root = gt.trace(gi, &mut rest);
-                            // The connection node appears in both trees: keep one copy.
-                            path.extend(rest.into_iter().skip(1));
+                            let (path, root) = joined_path(ta, new, tb, j, a_is_start);
                             return Some(Solution {
                                 path,
                                 goal_index: goals[root as usize],

@@ -106,6 +106,31 @@ impl Tree {
     }
 }
 
+/// The path through two trees joined at a connection: `node_a` of tree `a` meets
+/// `node_b` of tree `b`. Returns the path from the start tree's root to the goal tree's
+/// root (the connection node once) and the goal tree's root index.
+pub(crate) fn joined_path(
+    a: &Tree,
+    node_a: u32,
+    b: &Tree,
+    node_b: u32,
+    a_is_start: bool,
+) -> (Vec<Vec<f64>>, u32) {
+    let (st, si, gt, gi) = if a_is_start {
+        (a, node_a, b, node_b)
+    } else {
+        (b, node_b, a, node_a)
+    };
+    let mut path = Vec::new();
+    st.trace(si, &mut path);
+    path.reverse();
+    let mut rest = Vec::new();
+    let root = gt.trace(gi, &mut rest);
+    // The connection node appears in both trees: keep one copy.
+    path.extend(rest.into_iter().skip(1));
+    (path, root)
+}
+
 /// Squared Euclidean distance.
 pub(crate) fn dist2(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
