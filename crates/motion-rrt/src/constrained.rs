@@ -132,10 +132,6 @@ impl<C: ?Sized + Constraint> ProjectedRrtConnect<C> {
         &self.constraint
     }
 
-    fn satisfied(&self, q: &[f64]) -> bool {
-        self.constraint.is_satisfied(q)
-    }
-
     /// Walks tree `t` from node `from` toward `target` (on the manifold).
     #[allow(clippy::too_many_arguments)]
     fn walk(
@@ -210,17 +206,7 @@ impl<C: ?Sized + Constraint> MotionPlanner for ProjectedRrtConnect<C> {
         let t0 = Instant::now();
         let n = self.constraint.ambient_dim();
         let mut stats = PlanStats::default();
-        let goals = check_problem(problem, n, validator, &mut stats)?;
-        if !self.satisfied(&problem.start) {
-            return Err(PlanError::InvalidStart);
-        }
-        let goals: Vec<usize> = goals
-            .into_iter()
-            .filter(|&g| self.satisfied(&problem.goals[g]))
-            .collect();
-        if goals.is_empty() {
-            return Err(PlanError::InvalidGoal);
-        }
+        let goals = check_constrained_problem(problem, &*self.constraint, validator, &mut stats)?;
         let Self {
             constraint,
             sampler,
@@ -748,19 +734,8 @@ impl<K: ?Sized + Kinematics> MotionPlanner for StripPlanner<K> {
     ) -> Result<Solution, PlanError> {
         let t0 = Instant::now();
         let c = Arc::clone(&self.constraint);
-        let n = c.ambient_dim();
         let mut stats = PlanStats::default();
-        let goals = check_problem(problem, n, validator, &mut stats)?;
-        if !c.is_satisfied(&problem.start) {
-            return Err(PlanError::InvalidStart);
-        }
-        let goals: Vec<usize> = goals
-            .into_iter()
-            .filter(|&g| c.is_satisfied(&problem.goals[g]))
-            .collect();
-        if goals.is_empty() {
-            return Err(PlanError::InvalidGoal);
-        }
+        let goals = check_constrained_problem(problem, &*c, validator, &mut stats)?;
         for &g in &goals {
             if termination.should_stop(stats.iterations) {
                 break;
@@ -822,6 +797,28 @@ impl<K: ?Sized + Kinematics> MotionPlanner for StripPlanner<K> {
             f.clear();
         }
     }
+}
+
+/// [`check_problem`] plus the constraint: the start and at least one valid goal must
+/// satisfy it. Returns the goals that do.
+fn check_constrained_problem<C: ?Sized + Constraint>(
+    problem: &Problem,
+    constraint: &C,
+    validator: &dyn MotionValidator,
+    stats: &mut PlanStats,
+) -> Result<Vec<usize>, PlanError> {
+    let goals = check_problem(problem, constraint.ambient_dim(), validator, stats)?;
+    if !constraint.is_satisfied(&problem.start) {
+        return Err(PlanError::InvalidStart);
+    }
+    let goals: Vec<usize> = goals
+        .into_iter()
+        .filter(|&g| constraint.is_satisfied(&problem.goals[g]))
+        .collect();
+    if goals.is_empty() {
+        return Err(PlanError::InvalidGoal);
+    }
+    Ok(goals)
 }
 
 /// A random number in `[lo, hi)` from the stream (for seeded strip tests and benches).
