@@ -9,6 +9,7 @@ mod acm;
 mod bench_collision;
 mod bench_mbm;
 mod bench_plan;
+mod eval_wipe;
 mod kin;
 mod testbed;
 mod train_svm;
@@ -38,6 +39,8 @@ enum Command {
     TrainSvm(train_svm::Args),
     /// Plan whole clear-and-wipe jobs with and without feasibility prediction: Table 2.
     BenchPlan(bench_plan::Args),
+    /// The ten-trial clear-and-wipe evaluation, planned and executed in simulation: Table 3.
+    EvalWipe(eval_wipe::Args),
 }
 
 /// The repository root (the parent of this crate's folder).
@@ -56,5 +59,6 @@ fn main() -> Result<()> {
         Command::BenchCollision(args) => bench_collision::run(args),
         Command::TrainSvm(args) => train_svm::run(args),
         Command::BenchPlan(args) => bench_plan::run(args),
+        Command::EvalWipe(args) => eval_wipe::run(args),
     }
 }

@@ -275,41 +275,53 @@ fn build_world(
     surface_drop: f64,
     shrink: impl Fn(usize) -> f64,
 ) -> geom_gjk::Result<(CollisionWorld, [RobotId; 2], Vec<ObjectId>)> {
-    let scene = &bed.scene;
-    let mut w = CollisionWorld::new();
-    w.add_static(
-        "table",
-        &Shape::Box {
-            half_extents: scene.table.half_extents(),
-        },
-        scene.table.pose(),
-    )?;
-    let mut surface = scene.surface.pose();
-    surface.translation.z -= surface_drop;
-    w.add_static(
-        "surface",
-        &Shape::Box {
-            half_extents: scene.surface.half_extents(),
-        },
-        surface,
-    )?;
-    let mut ids = Vec::with_capacity(2);
-    for id in ArmId::BOTH {
-        let a = bed.arm(id);
-        ids.push(w.add_robot(
-            &a.name,
-            Arc::clone(&a.collider),
-            a.base,
-            &spec.arms[id.index()].home,
-        )?);
+    let homes = ArmId::BOTH.map(|id| spec.arms[id.index()].home.as_slice());
+    bed.world_of(&spec.obstacles, homes, -surface_drop, shrink)
+}
+
+impl Testbed {
+    /// A collision world of the scene: the table, the surface raised by
+    /// `surface_offset` (negative: lowered), both arms at `arms` (by [`ArmId::index`])
+    /// and `obstacles` at their `initial` poses, obstacle `i` shrunk by `shrink(i)` on
+    /// every side. The planner's worlds and the execution check are both built here.
+    pub fn world_of(
+        &self,
+        obstacles: &[tamp_core::task::ObstacleSpec],
+        arms: [&[f64]; 2],
+        surface_offset: f64,
+        shrink: impl Fn(usize) -> f64,
+    ) -> geom_gjk::Result<(CollisionWorld, [RobotId; 2], Vec<ObjectId>)> {
+        let scene = &self.scene;
+        let mut w = CollisionWorld::new();
+        w.add_static(
+            "table",
+            &Shape::Box {
+                half_extents: scene.table.half_extents(),
+            },
+            scene.table.pose(),
+        )?;
+        let mut surface = scene.surface.pose();
+        surface.translation.z += surface_offset;
+        w.add_static(
+            "surface",
+            &Shape::Box {
+                half_extents: scene.surface.half_extents(),
+            },
+            surface,
+        )?;
+        let mut ids = Vec::with_capacity(2);
+        for id in ArmId::BOTH {
+            let a = self.arm(id);
+            ids.push(w.add_robot(&a.name, Arc::clone(&a.collider), a.base, arms[id.index()])?);
+        }
+        let robots = [ids[0], ids[1]];
+        let mut objects = Vec::new();
+        for (i, o) in obstacles.iter().enumerate() {
+            let half = o.size / 2.0 - Vector3::repeat(shrink(i));
+            objects.push(w.add_movable(&o.name, &Shape::Box { half_extents: half }, o.initial)?);
+        }
+        Ok((w, robots, objects))
     }
-    let robots = [ids[0], ids[1]];
-    let mut obstacles = Vec::new();
-    for (i, o) in spec.obstacles.iter().enumerate() {
-        let half = o.size / 2.0 - Vector3::repeat(shrink(i));
-        obstacles.push(w.add_movable(&o.name, &Shape::Box { half_extents: half }, o.initial)?);
-    }
-    Ok((w, robots, obstacles))
 }
 
 impl<'a> TestbedGeometry<'a> {

@@ -1,0 +1,436 @@
+//! `cargo xtask eval-wipe`: the paper's wiping experiment (Fig. 7, Fig. 8, Table 3),
+//! planned and executed in simulation. Each trial places 2 A + 1 B obstacles at random
+//! on the powdered region, plans the whole clear-and-wipe job (tamp-core on the test
+//! bed), executes it in wipe-sim ([`exec`]) and measures the powder left once the
+//! obstacles are lifted off.
+
+pub mod exec;
+
+use crate::bench_plan::motion_planners;
+use crate::testbed::Testbed;
+use anyhow::{Context, Result, bail};
+use exec::{ExecConfig, ExecResult, Executor, Faults};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+use serde_json::{Value, json};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+use tamp_core::MotionPlanner;
+use tamp_core::task::{
+    RuleSwitches, TaskPlan, TaskPlanner, TaskPlannerConfig, TaskSpec, TrapezoidTimer,
+    random_obstacles,
+};
+
+/// Options of `eval-wipe`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Number of trials.
+    #[arg(long, default_value_t = 10)]
+    pub trials: usize,
+    /// Seed of the scenes, the planner and the sensor noise.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output folder (default target/eval-wipe).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Scene file (default assets/scenes/testbed.toml).
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Folder of the reachability models (default assets/models).
+    #[arg(long)]
+    pub models: Option<PathBuf>,
+    /// Desired normal force (N).
+    #[arg(long, default_value_t = 10.0)]
+    pub force: f64,
+    /// Planning timeout per trial (s).
+    #[arg(long, default_value_t = 20.0)]
+    pub plan_timeout: f64,
+    /// Free motions run at this fraction of the joint velocity and acceleration limits.
+    #[arg(long, default_value_t = 0.5)]
+    pub speed_scale: f64,
+    /// Perception error of the obstacles' positions: uniform in +/- this (mm).
+    #[arg(long, default_value_t = 0.0)]
+    pub pose_error_mm: f64,
+    /// Perception error of the obstacles' yaws: uniform in +/- this (deg).
+    #[arg(long, default_value_t = 0.0)]
+    pub yaw_error_deg: f64,
+    /// The surface is this much higher than the scene (and the planner) says (mm).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub table_error_mm: f64,
+    /// F/T sensor noise, standard deviation per axis (N).
+    #[arg(long, default_value_t = 0.05)]
+    pub ft_noise: f64,
+    /// F/T sensor bias on each axis (N).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub ft_bias: f64,
+    /// The plants' masses and inertias are (1 + this) x the controllers' models.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub mass_error: f64,
+    /// Every fault at the sizes: +/-5 mm, +/-3 deg, table +1 cm (use
+    /// --table-error-mm to pick the sign), F/T bias 0.5 N, plant mass +10 %.
+    #[arg(long)]
+    pub faults: bool,
+    /// Skip the recording (run.mcap).
+    #[arg(long)]
+    pub no_record: bool,
+}
+
+/// Runs the command.
+pub fn run(mut args: Args) -> Result<()> {
+    let wall = Instant::now();
+    if args.faults {
+        if args.pose_error_mm == 0.0 {
+            args.pose_error_mm = 5.0;
+        }
+        if args.yaw_error_deg == 0.0 {
+            args.yaw_error_deg = 3.0;
+        }
+        if args.table_error_mm == 0.0 {
+            args.table_error_mm = 10.0;
+        }
+        if args.ft_bias == 0.0 {
+            args.ft_bias = 0.5;
+        }
+        if args.mass_error == 0.0 {
+            args.mass_error = 0.1;
+        }
+    }
+    if args.trials == 0 {
+        bail!("--trials must be at least 1");
+    }
+    if !(args.plan_timeout > 0.0 && args.plan_timeout.is_finite()) {
+        bail!("--plan-timeout must be a positive number of seconds");
+    }
+    let root = crate::repo_root();
+    let scene = args
+        .scene
+        .clone()
+        .unwrap_or_else(|| root.join("assets/scenes/testbed.toml"));
+    let models = args
+        .models
+        .clone()
+        .unwrap_or_else(|| root.join("assets/models"));
+    let out_dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| root.join("target/eval-wipe"));
+    let bed = Testbed::load(&scene, &models)?;
+    if bed.arms.iter().any(|a| a.predictor.is_none()) {
+        bail!(
+            "no reachability model <robot>-reach.json in {} for some arm (run `cargo xtask train-svm`)",
+            models.display()
+        );
+    }
+    std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let faults = Faults {
+        pose_xy: args.pose_error_mm * 1e-3,
+        pose_yaw: args.yaw_error_deg.to_radians(),
+        table_dz: args.table_error_mm * 1e-3,
+        ft_noise: args.ft_noise,
+        ft_bias: args.ft_bias,
+        mass_error: args.mass_error,
+    };
+    let counts = {
+        let c = &bed.scene.obstacles.count;
+        let mut v: Vec<(&str, u32)> = c.iter().map(|(k, n)| (k.as_str(), *n)).collect();
+        v.sort();
+        v
+    };
+    let bars = MultiProgress::new();
+    let style =
+        |t: &str| ProgressStyle::with_template(t).unwrap_or_else(|_| ProgressStyle::default_bar());
+    let trials_bar = bars.add(
+        ProgressBar::new(args.trials as u64)
+            .with_style(style("trials {bar:30} {pos}/{len} [{elapsed}] {msg}")),
+    );
+    let phase_bar =
+        bars.add(ProgressBar::new(1).with_style(style("  {msg:20} {bar:30} {pos}/{len}")));
+    let strip = bed.strip_planner();
+    let mut trials = Vec::new();
+    let mut results: Vec<Option<ExecResult>> = Vec::new();
+    for trial in 0..args.trials {
+        trials_bar.set_message(format!("trial {trial}"));
+        let trial_seed = args.seed.wrapping_mul(1000).wrapping_add(trial as u64);
+        let mut rng = Pcg64Mcg::seed_from_u64(trial_seed);
+        let truth = random_obstacles(&bed.scene, &counts, &mut rng)
+            .context("placing the obstacles at random")?;
+        let seen = exec::perceived(&truth, &faults, &mut rng);
+        let spec = TaskSpec::from_scene(&bed.scene, seen)?;
+        phase_bar.set_message("planning");
+        phase_bar.set_length(1);
+        phase_bar.set_position(0);
+        let geometry = bed.geometry(&spec)?;
+        let config = TaskPlannerConfig {
+            timeout: Duration::from_secs_f64(args.plan_timeout),
+            rules: RuleSwitches::ALL,
+            ..Default::default()
+        };
+        let wipe_speed = config.wipe_speed;
+        let planner = TaskPlanner::new(
+            &spec,
+            bed.arm_models(true),
+            &geometry,
+            &strip,
+            &TrapezoidTimer,
+            config,
+        );
+        let [mut w, mut g] = motion_planners(&bed)?;
+        let mut motions: [&mut dyn MotionPlanner; 2] = [&mut w, &mut g];
+        let t_plan = Instant::now();
+        let plan: std::result::Result<TaskPlan, String> = planner
+            .plan(&mut motions, &mut rng)
+            .map_err(|e| e.to_string())
+            .and_then(|p| {
+                planner
+                    .validate_plan(&p)
+                    .map(|()| p)
+                    .map_err(|(i, j)| format!("segment {j} of step {i} fails re-validation"))
+            });
+        let plan_s = t_plan.elapsed().as_secs_f64();
+        let plan = match plan {
+            Ok(p) => p,
+            Err(e) => {
+                bars.println(format!("trial {trial}: no plan: {e}"))?;
+                trials.push(json!({"trial": trial, "seed": trial_seed, "status": "no plan", "error": e, "plan_s": plan_s}));
+                results.push(None);
+                trials_bar.inc(1);
+                continue;
+            }
+        };
+        let cfg = ExecConfig {
+            force: args.force,
+            wipe_speed,
+            speed_scale: args.speed_scale,
+            record_hz: 50.0,
+            faults,
+            seed: trial_seed,
+        };
+        let t_exec = Instant::now();
+        phase_bar.set_message("executing");
+        let on_step = |i: usize, n: usize| {
+            phase_bar.set_length(n as u64);
+            phase_bar.set_position(i as u64);
+        };
+        let res = Executor::new(&bed, &spec, &truth, cfg).and_then(|e| e.run(&plan, &on_step));
+        let exec_wall = t_exec.elapsed().as_secs_f64();
+        match res {
+            Ok(r) => {
+                let v = trial_json(trial, trial_seed, &plan, plan_s, exec_wall, &r);
+                bars.println(format!(
+                    "trial {trial}: coverage {:.2} %, removal {:.2} %, {} strips, {} moves, {} collision ticks, plan {:.2} s, sim {:.1} s in {:.1} s",
+                    v["coverage_pct"].as_f64().unwrap_or(0.0),
+                    v["removal_pct"].as_f64().unwrap_or(0.0),
+                    r.strips.len(),
+                    r.moves.len(),
+                    r.collision_ticks,
+                    plan_s,
+                    r.sim_s,
+                    exec_wall
+                ))?;
+                trials.push(v);
+                results.push(Some(r));
+            }
+            Err(e) => {
+                bars.println(format!("trial {trial}: execution failed: {e:#}"))?;
+                trials.push(json!({"trial": trial, "seed": trial_seed, "status": "execution failed", "error": format!("{e:#}"), "plan_s": plan_s}));
+                results.push(None);
+            }
+        }
+        trials_bar.inc(1);
+    }
+    phase_bar.finish_and_clear();
+    trials_bar.finish_and_clear();
+    let summary = summarize(&trials, &results, wall.elapsed().as_secs_f64());
+    print_table(&trials, &summary);
+    let failed = trials.iter().filter(|t| t["status"] != "ok").count();
+    let doc = json!({
+        "complete": failed == 0,
+        "config": {
+            "scene": scene.display().to_string(), "trials": args.trials, "seed": args.seed,
+            "force_n": args.force, "speed_scale": args.speed_scale, "plan_timeout_s": args.plan_timeout,
+            "faults": faults, "sponge_n_m": exec::K_SPONGE, "control_hz": 1.0 / exec::DT,
+        },
+        "trials": trials,
+        "summary": summary,
+    });
+    let path = out_dir.join("results.json");
+    let tmp = out_dir.join("results.json.partial");
+    std::fs::write(&tmp, serde_json::to_string_pretty(&doc)?)
+        .with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, &path).with_context(|| format!("writing {}", path.display()))?;
+    println!("wrote {}", path.display());
+    if failed > 0 {
+        bail!(
+            "{failed} of {} trials did not complete (see {})",
+            args.trials,
+            path.display()
+        );
+    }
+    Ok(())
+}
+
+fn trial_json(
+    trial: usize,
+    seed: u64,
+    plan: &TaskPlan,
+    plan_s: f64,
+    exec_wall_s: f64,
+    r: &ExecResult,
+) -> Value {
+    let after = &r.powder_after;
+    let post: Vec<_> = r.strips.iter().filter(|s| s.samples > 0).collect();
+    let n: usize = post.iter().map(|s| s.samples).sum();
+    let se: f64 = post
+        .iter()
+        .map(|s| s.force_rms_error_n.powi(2) * s.samples as f64)
+        .sum();
+    json!({
+        "trial": trial,
+        "seed": seed,
+        "status": "ok",
+        "coverage_pct": after.coverage_pct(),
+        "removal_pct": after.removal_pct(),
+        "plan_s": plan_s,
+        "plan_steps": plan.steps.len(),
+        "motion_plans": plan.stats.motion_plans,
+        "exec_sim_s": r.sim_s,
+        "exec_wall_s": exec_wall_s,
+        "strips": r.strips.len(),
+        "obstacle_moves": r.moves.len(),
+        "collisions": r.collision_ticks,
+        "collision_details": r.collisions,
+        "force_min_n": post.iter().map(|s| s.force_min_n).fold(f64::INFINITY, f64::min),
+        "force_max_n": post.iter().map(|s| s.force_max_n).fold(f64::NEG_INFINITY, f64::max),
+        "force_min_contact_n": r.strips.iter().map(|s| s.force_min_contact_n).fold(f64::INFINITY, f64::min),
+        "force_rms_error_n": if n > 0 { (se / n as f64).sqrt() } else { f64::NAN },
+        "tracking_max_rad": r.tracking_max_rad,
+        "idle_drift_max_rad": r.idle_drift_max_rad,
+        "strip_details": r.strips,
+        "moves": r.moves,
+    })
+}
+
+fn stats(v: &[f64]) -> (f64, f64, f64) {
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    let min = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (min, v.iter().sum::<f64>() / v.len() as f64, max)
+}
+
+fn summarize(trials: &[Value], results: &[Option<ExecResult>], wall_s: f64) -> Value {
+    // a trial that failed scores 0 % (it cleaned nothing)
+    let get = |k: &str| -> Vec<f64> {
+        trials
+            .iter()
+            .map(|t| t[k].as_f64().unwrap_or(0.0))
+            .collect()
+    };
+    let (cmin, cmean, cmax) = stats(&get("coverage_pct"));
+    let (rmin, rmean, rmax) = stats(&get("removal_pct"));
+    let ok: Vec<&Value> = trials.iter().filter(|t| t["status"] == "ok").collect();
+    let fmin = ok
+        .iter()
+        .filter_map(|t| t["force_min_n"].as_f64())
+        .fold(f64::INFINITY, f64::min);
+    let fmax = ok
+        .iter()
+        .filter_map(|t| t["force_max_n"].as_f64())
+        .fold(f64::NEG_INFINITY, f64::max);
+    let fcontact = ok
+        .iter()
+        .filter_map(|t| t["force_min_contact_n"].as_f64())
+        .fold(f64::INFINITY, f64::min);
+    let (mut se, mut n) = (0.0, 0usize);
+    for r in results.iter().flatten() {
+        for s in &r.strips {
+            se += s.force_rms_error_n.powi(2) * s.samples as f64;
+            n += s.samples;
+        }
+    }
+    let collisions: u64 = ok.iter().filter_map(|t| t["collisions"].as_u64()).sum();
+    let plan: Vec<f64> = trials.iter().filter_map(|t| t["plan_s"].as_f64()).collect();
+    json!({
+        "trials": trials.len(),
+        "trials_ok": ok.len(),
+        "coverage_pct_min": cmin, "coverage_pct_mean": cmean, "coverage_pct_max": cmax,
+        "removal_pct_min": rmin, "removal_pct_mean": rmean, "removal_pct_max": rmax,
+        "force_min_n": fmin,
+        "force_max_n": fmax,
+        "force_min_contact_n": fcontact,
+        "force_rms_error_n": if n > 0 { (se / n as f64).sqrt() } else { f64::NAN },
+        "collisions": collisions,
+        "plan_s_mean": stats(&plan).1,
+        "wall_s": wall_s,
+    })
+}
+
+fn print_table(trials: &[Value], s: &Value) {
+    let f = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
+    println!();
+    println!(
+        "{:>5} {:>9} {:>9} {:>7} {:>7} {:>6} {:>5} {:>7} {:>7} {:>7} {:>5}",
+        "trial",
+        "coverage",
+        "removal",
+        "plan s",
+        "exec s",
+        "strips",
+        "moves",
+        "F min",
+        "F max",
+        "F rms",
+        "coll"
+    );
+    for t in trials {
+        if t["status"] != "ok" {
+            println!("{:>5} {}", t["trial"], t["status"].as_str().unwrap_or("?"));
+            continue;
+        }
+        println!(
+            "{:>5} {:>8.2}% {:>8.2}% {:>7.2} {:>7.1} {:>6} {:>5} {:>7.2} {:>7.2} {:>7.3} {:>5}",
+            t["trial"],
+            f(&t["coverage_pct"]),
+            f(&t["removal_pct"]),
+            f(&t["plan_s"]),
+            f(&t["exec_sim_s"]),
+            t["strips"],
+            t["obstacle_moves"],
+            f(&t["force_min_n"]),
+            f(&t["force_max_n"]),
+            f(&t["force_rms_error_n"]),
+            t["collisions"]
+        );
+    }
+    println!();
+    println!("Table 3 (paper: powder removal 91.5 / 97.4 / - % min / mean / max over 10 trials)");
+    println!("{:>22} {:>8} {:>8} {:>8}", "", "min", "mean", "max");
+    println!(
+        "{:>22} {:>7.2}% {:>7.2}% {:>7.2}%",
+        "coverage",
+        f(&s["coverage_pct_min"]),
+        f(&s["coverage_pct_mean"]),
+        f(&s["coverage_pct_max"])
+    );
+    println!(
+        "{:>22} {:>7.2}% {:>7.2}% {:>7.2}%",
+        "removal (Preston)",
+        f(&s["removal_pct_min"]),
+        f(&s["removal_pct_mean"]),
+        f(&s["removal_pct_max"])
+    );
+    println!(
+        "force after the ramp: {:.2} .. {:.2} N (RMS error {:.3} N); lowest in contact {:.2} N; collisions {}; planning {:.2} s mean; wall {:.1} s; {} of {} trials complete",
+        f(&s["force_min_n"]),
+        f(&s["force_max_n"]),
+        f(&s["force_rms_error_n"]),
+        f(&s["force_min_contact_n"]),
+        s["collisions"],
+        f(&s["plan_s_mean"]),
+        f(&s["wall_s"]),
+        s["trials_ok"],
+        s["trials"]
+    );
+}
