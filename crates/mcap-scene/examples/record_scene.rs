@@ -1,17 +1,25 @@
 //! Writes a small scene to the path given as the first argument: a box table, a capsule
 //! arm link swinging for 2 s at 50 Hz (transforms), a sine on `/signal` and a 10 x 10
-//! grid on `/grid`. Open the file in Foxglove with File > Open local file.
+//! grid on `/grid`; an obstacle (a cylinder and a convex wedge) stands on the table
+//! until it is deleted at 1.5 s. Open the file in Foxglove with File > Open local file.
+//!
+//! `cargo run -p mcap-scene --example record_scene -- OUT.mcap [zstd|lz4|none]`
 
-use mcap_scene::{Entity, GridMsg, Pose, Primitive, Recorder, Shape, Transform};
+use mcap_scene::{Compression, Entity, GridMsg, Pose, Primitive, Recorder, Shape, Transform};
 use std::path::PathBuf;
-use tamp_core::nalgebra::{Translation3, UnitQuaternion, Vector3};
+use tamp_core::nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let path: PathBuf = std::env::args_os()
-        .nth(1)
-        .ok_or("usage: record_scene <out.mcap>")?
-        .into();
-    let mut rec = Recorder::create(&path)?;
+    let usage = "usage: record_scene <out.mcap> [zstd|lz4|none]";
+    let path: PathBuf = std::env::args_os().nth(1).ok_or(usage)?.into();
+    let compression = match std::env::args().nth(2).as_deref() {
+        None | Some("zstd") => Compression::Zstd,
+        Some("lz4") => Compression::Lz4,
+        Some("none") => Compression::None,
+        Some(other) => return Err(format!("unknown compression '{other}'; {usage}").into()),
+    };
+    let file = std::io::BufWriter::new(std::fs::File::create(&path)?);
+    let mut rec = Recorder::with_compression(file, compression)?;
 
     let table = Entity {
         id: "table".into(),
@@ -40,7 +48,41 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             color: [1.0, 0.5, 0.1, 1.0],
         }],
     };
-    rec.scene("/scene", 0.0, &[table])?;
+    let obstacle = Entity {
+        id: "obstacle".into(),
+        frame_id: "world".into(),
+        primitives: vec![
+            Primitive {
+                pose: Pose::from_parts(
+                    Translation3::new(0.35, 0.2, 0.76),
+                    UnitQuaternion::identity(),
+                ),
+                shape: Shape::Cylinder {
+                    half_length: 0.06,
+                    radius: 0.04,
+                },
+                color: [0.2, 0.4, 1.0, 1.0],
+            },
+            Primitive {
+                pose: Pose::from_parts(
+                    Translation3::new(-0.35, 0.2, 0.7),
+                    UnitQuaternion::identity(),
+                ),
+                shape: Shape::Convex {
+                    points: vec![
+                        Point3::new(-0.05, -0.05, 0.0),
+                        Point3::new(0.05, -0.05, 0.0),
+                        Point3::new(-0.05, 0.05, 0.0),
+                        Point3::new(0.05, 0.05, 0.0),
+                        Point3::new(-0.05, -0.05, 0.1),
+                        Point3::new(-0.05, 0.05, 0.1),
+                    ],
+                },
+                color: [0.2, 0.8, 0.3, 1.0],
+            },
+        ],
+    };
+    rec.scene("/scene", 0.0, &[table, obstacle])?;
     rec.scene("/robots", 0.0, &[link])?;
 
     let rate = 50.0;
@@ -78,6 +120,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 ("swing", swing),
             ],
         )?;
+        if k == 75 {
+            rec.delete_entities("/scene", t, &["obstacle"])?;
+        }
         if k % 10 == 0 {
             // A wave across the grid, moving with time.
             for (i, v) in values.iter_mut().enumerate() {
