@@ -13,7 +13,14 @@ use std::hint::black_box;
 use std::time::Instant;
 use tamp_core::{FeasibilityPredictor, Pose};
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let default = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../assets/models/indy7-reach.json"

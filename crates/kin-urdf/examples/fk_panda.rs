@@ -12,7 +12,14 @@ use nalgebra::{DMatrix, DVector, Matrix6xX, Translation3};
 use rand::SeedableRng;
 use tamp_core::{Dynamics, InverseKinematics, Kinematics, Pose};
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let default_urdf = concat!(
         env!("CARGO_MANIFEST_DIR"),
