@@ -94,13 +94,14 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         t.x, t.y, t.z, z.x, z.y, z.z
     );
 
-    // Frame Jacobian (rows vx vy vz wx wy wz, base axes) and its manipulability.
+    // Frame Jacobian (rows vx vy vz wx wy wz, base axes) and its singular values.
     let mut jac = Matrix6xX::zeros(model.dof());
     model.jacobian(&q, tool_link, &mut jac)?;
-    let jjt = &jac * jac.transpose();
+    let sv = jac.clone().svd(false, false).singular_values;
     println!(
-        "Jacobian at home: manipulability sqrt(det(J J^T)) = {:.4}",
-        jjt.determinant().max(0.0).sqrt()
+        "Jacobian at home: singular values {:.4} .. {:.4}",
+        sv.min(),
+        sv.max()
     );
 
     // Dynamics: mass matrix diagonal (armature of extras.toml included), gravity torque.
@@ -122,14 +123,19 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     );
     let ik = IkSolver::new(model.clone(), tool, IkConfig::default())?;
     let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
-    let sol = ik.solve(&target, Some(&q), &mut rng)?;
-    let reached = model.link_pose(&sol.q, tool_link)?;
-    println!(
-        "IK 10 cm lower: {} iterations, position error {:.1e} m, orientation error {:.1e} rad, FK check {:.1e} m",
-        sol.iterations,
-        sol.position_error,
-        sol.orientation_error,
-        (reached.translation.vector - target.translation.vector).norm()
-    );
+    match ik.solve(&target, Some(&q), &mut rng) {
+        Ok(sol) => {
+            let reached = model.link_pose(&sol.q, tool_link)?;
+            println!(
+                "IK 10 cm lower: {} iterations, position error {:.1e} m, orientation error {:.1e} rad, FK check {:.1e} m",
+                sol.iterations,
+                sol.position_error,
+                sol.orientation_error,
+                (reached.translation.vector - target.translation.vector).norm()
+            );
+        }
+        // a robot with fewer than 6 joints rarely reaches a full 6-D pose
+        Err(e) => println!("IK 10 cm lower: {e}"),
+    }
     Ok(())
 }
