@@ -276,32 +276,34 @@ fn build_world(
     shrink: impl Fn(usize) -> f64,
 ) -> geom_gjk::Result<(CollisionWorld, [RobotId; 2], Vec<ObjectId>)> {
     let homes = ArmId::BOTH.map(|id| spec.arms[id.index()].home.as_slice());
-    bed.world_of(&spec.obstacles, homes, -surface_drop, shrink)
+    bed.world_of(&spec.obstacles, homes, [0.0, -surface_drop], shrink)
 }
 
 impl Testbed {
-    /// A collision world of the scene: the table, the surface raised by
-    /// `surface_offset` (negative: lowered), both arms at `arms` (by [`ArmId::index`])
+    /// A collision world of the scene: the table and the surface raised by `offsets`
+    /// (negative: lowered), both arms at `arms` (by [`ArmId::index`])
     /// and `obstacles` at their `initial` poses, obstacle `i` shrunk by `shrink(i)` on
     /// every side. The planner's worlds and the execution check are both built here.
     pub fn world_of(
         &self,
         obstacles: &[tamp_core::task::ObstacleSpec],
         arms: [&[f64]; 2],
-        surface_offset: f64,
+        offsets: [f64; 2],
         shrink: impl Fn(usize) -> f64,
     ) -> geom_gjk::Result<(CollisionWorld, [RobotId; 2], Vec<ObjectId>)> {
         let scene = &self.scene;
         let mut w = CollisionWorld::new();
+        let mut table = scene.table.pose();
+        table.translation.z += offsets[0];
         w.add_static(
             "table",
             &Shape::Box {
                 half_extents: scene.table.half_extents(),
             },
-            scene.table.pose(),
+            table,
         )?;
         let mut surface = scene.surface.pose();
-        surface.translation.z += surface_offset;
+        surface.translation.z += offsets[1];
         w.add_static(
             "surface",
             &Shape::Box {

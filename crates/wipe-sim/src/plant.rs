@@ -114,6 +114,24 @@ impl PadContact {
     }
 }
 
+fn validate_pad(p: &PadContact, num_links: usize) -> Result<()> {
+    if p.link >= num_links {
+        return Err(Error::InvalidConfig(format!(
+            "pad link {} out of range",
+            p.link
+        )));
+    }
+    if p.points.is_empty()
+        || p.points.iter().any(|v| !v.iter().all(|x| x.is_finite()))
+        || !(p.stiffness >= 0.0 && p.damping >= 0.0 && p.friction >= 0.0 && p.slip_velocity > 0.0)
+    {
+        return Err(Error::InvalidConfig(
+            "pad needs finite points and non-negative stiffness, damping, friction".into(),
+        ));
+    }
+    Ok(())
+}
+
 /// Plant settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlantConfig {
@@ -266,22 +284,7 @@ impl<D: Dynamics> ArmPlant<D> {
             normal: surface.normal / nn,
         };
         if let Some(p) = &pad {
-            if p.link >= model.num_links() {
-                return Err(Error::InvalidConfig(format!(
-                    "pad link {} out of range",
-                    p.link
-                )));
-            }
-            if p.points.is_empty()
-                || !(p.stiffness >= 0.0
-                    && p.damping >= 0.0
-                    && p.friction >= 0.0
-                    && p.slip_velocity > 0.0)
-            {
-                return Err(Error::InvalidConfig(
-                    "pad needs points and non-negative stiffness, damping, friction".into(),
-                ));
-            }
+            validate_pad(p, model.num_links())?;
         }
         let mut plant = Self {
             contact: ContactState {
@@ -361,6 +364,32 @@ impl<D: Dynamics> ArmPlant<D> {
         self.contact_forces()?;
         self.substeps_since_refresh = usize::MAX;
         Ok(())
+    }
+
+    /// Replaces the contact (e.g. a carried box's bottom face on the hand link while it
+    /// is held, `None` once it is let go) and refreshes the contact state. Fails, leaving
+    /// the old contact in place, when the new one is malformed or too stiff for the
+    /// substep.
+    pub fn set_pad(&mut self, pad: Option<PadContact>) -> Result<()> {
+        if let Some(p) = &pad {
+            validate_pad(p, self.model.num_links())?;
+        }
+        let old = std::mem::replace(&mut self.pad, pad);
+        self.substeps_since_refresh = usize::MAX;
+        if self.pad.is_none() {
+            self.contact.force = Vector3::zeros();
+            self.contact.moment = Vector3::zeros();
+            self.contact.normal_force = 0.0;
+            self.contact.points_in_contact = 0;
+            return Ok(());
+        }
+        let ok = self.check_step().and_then(|()| self.contact_forces());
+        if ok.is_err() {
+            self.pad = old;
+            self.substeps_since_refresh = usize::MAX;
+            self.contact_forces()?;
+        }
+        ok
     }
 
     /// `h sqrt(K / m_eff)` of the contact at the current configuration, with `m_eff`
@@ -710,6 +739,38 @@ mod tests {
         .unwrap_err();
         assert!(matches!(err, Error::StepTooLarge { .. }), "{err}");
         assert!(err.to_string().contains("too large"));
+    }
+
+    #[test]
+    fn a_contact_can_be_added_and_removed_and_a_bad_one_is_refused() {
+        let g = Gantry::pressed_mass(1.0);
+        let link = g.pad_link();
+        let mut p = ArmPlant::new(
+            g,
+            PlantConfig::new(1),
+            None,
+            Surface::horizontal(0.0),
+            &[-0.001],
+        )
+        .unwrap();
+        assert_eq!(p.contact().normal_force, 0.0);
+        let mut pad = PadContact::grid(link, 0.02, 0.02, 2, 2);
+        pad.stiffness = 4000.0;
+        p.set_pad(Some(pad.clone())).unwrap();
+        let f = p.contact().normal_force;
+        assert!((f - 4.0).abs() < 1e-6, "{f}");
+        let mut stiff = pad.clone();
+        stiff.stiffness = 1e9;
+        assert!(matches!(
+            p.set_pad(Some(stiff)),
+            Err(Error::StepTooLarge { .. })
+        ));
+        let mut bad = pad;
+        bad.link = 99;
+        assert!(matches!(p.set_pad(Some(bad)), Err(Error::InvalidConfig(_))));
+        assert!((p.contact().normal_force - f).abs() < 1e-12);
+        p.set_pad(None).unwrap();
+        assert_eq!(p.contact().normal_force, 0.0);
     }
 
     #[test]

@@ -15,6 +15,9 @@ pub struct FtSensor {
     pub bias: Vector3<f64>,
     /// Low-pass cut-off (Hz); infinite for none.
     pub cutoff_hz: f64,
+    /// Zero offset subtracted from every reading (N), set by taring: the reading of a
+    /// sensor with nothing touching it (see [`FtSensor::tare`]).
+    pub offset: Vector3<f64>,
     rng: Pcg64Mcg,
     state: Vector3<f64>,
     primed: bool,
@@ -27,6 +30,7 @@ impl FtSensor {
             noise_std,
             bias: Vector3::zeros(),
             cutoff_hz: 100.0,
+            offset: Vector3::zeros(),
             rng: Pcg64Mcg::seed_from_u64(seed),
             state: Vector3::zeros(),
             primed: false,
@@ -64,12 +68,18 @@ impl FtSensor {
             let a = dt / (dt + 1.0 / (std::f64::consts::TAU * self.cutoff_hz));
             self.state += (raw - self.state) * a;
         }
-        self.state
+        self.state - self.offset
     }
 
-    /// The last filtered reading.
+    /// The last filtered reading, less the offset.
     pub fn reading(&self) -> Vector3<f64> {
-        self.state
+        self.state - self.offset
+    }
+
+    /// Tares the sensor: `mean` (the average of readings taken with nothing touching the
+    /// tool, offset included) becomes the new zero.
+    pub fn tare(&mut self, mean: &Vector3<f64>) {
+        self.offset += mean;
     }
 }
 
@@ -96,6 +106,27 @@ mod tests {
         for _ in 0..10 {
             assert_eq!(a.measure(&f, 1e-3), b.measure(&f, 1e-3));
         }
+    }
+
+    #[test]
+    fn taring_removes_the_bias_up_to_the_noise_of_the_average() {
+        let mut s = FtSensor::new(0.05, 2);
+        s.bias = Vector3::new(0.5, -0.3, 0.8);
+        let mut sum = Vector3::zeros();
+        for _ in 0..200 {
+            sum += s.measure(&Vector3::zeros(), 1e-3);
+        }
+        s.tare(&(sum / 200.0));
+        let mut after = Vector3::zeros();
+        for _ in 0..200 {
+            after += s.measure(&Vector3::new(0.0, 0.0, 10.0), 1e-3);
+        }
+        let mean = after / 200.0;
+        // the 100 Hz filter is still rising for the first ~10 ms of the step
+        assert!((mean - Vector3::new(0.0, 0.0, 10.0)).norm() < 0.6, "{mean}");
+        let last = s.reading();
+        assert!((last - Vector3::new(0.0, 0.0, 10.0)).norm() < 0.1, "{last}");
+        assert!(s.reading().x.abs() < 0.1 && s.reading().y.abs() < 0.1);
     }
 
     #[test]

@@ -41,12 +41,21 @@ pub const DT: f64 = 1e-3;
 pub const K_SPONGE: f64 = 5000.0;
 /// The 140 x 50 mm sponge (assets/robots/indy7).
 pub const PAD_HALF: [f64; 2] = [0.07, 0.025];
+/// How long the F/T sensor is averaged in free air before each strip (s).
+const TARE_TIME: f64 = 0.1;
 /// Powder map cell (m).
 pub const CELL: f64 = 0.002;
 /// How far below the planned surface the guarded descent goes before giving up (m).
 const GUARD_DEPTH: f64 = 0.025;
 /// Speed of the guarded descent below the planned surface (m/s).
 const GUARD_SPEED: f64 = 0.01;
+/// Contact force at which a box being put down counts as down (N).
+pub const PLACE_FORCE: f64 = 2.0;
+/// How close to its planned place a box must be for a touch to count as put down (m);
+/// a touch further away is a collision, counted as such.
+const GUARD_RANGE: f64 = 0.03;
+/// Stiffness of a carried box's contact with the surface (N/m).
+const BOX_STIFFNESS: f64 = 20_000.0;
 /// Largest joint step of a warm-started IK solution between ticks (rad).
 const IK_JUMP: f64 = 0.05;
 
@@ -129,13 +138,17 @@ pub struct Move {
     pub from: [f64; 3],
     /// Where it came to rest (world x, y, yaw).
     pub to: [f64; 3],
+    /// Where the plan put it (world x, y, yaw).
+    pub planned: [f64; 3],
 }
 
-/// A tick of the moving arm in collision.
+/// Ticks in collision with the same pair in the same kind of segment.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Collision {
-    /// Simulation time (s).
+    /// Simulation time of the first (s).
     pub t: f64,
+    /// How many ticks.
+    pub ticks: usize,
     /// The arm.
     pub arm: &'static str,
     /// The segment kind.
@@ -157,6 +170,24 @@ pub struct Snapshot {
     pub force: f64,
     /// Force reference (N).
     pub force_ref: f64,
+    /// The powder map's dirt per cell (row-major, `[j * nx + i]`), every
+    /// [`POWDER_EVERY`] s.
+    pub powder: Option<Vec<f32>>,
+}
+
+/// Period of the powder map's snapshots (s).
+pub const POWDER_EVERY: f64 = 2.0;
+
+/// The dirt of every cell of `map`, row-major (`[j * nx + i]`).
+pub fn dirt_grid(map: &PowderMap) -> Vec<f32> {
+    let (nx, ny) = map.shape();
+    let mut v = Vec::with_capacity(nx * ny);
+    for j in 0..ny {
+        for i in 0..nx {
+            v.push(map.dirt(i, j).unwrap_or(0.0) as f32);
+        }
+    }
+    v
 }
 
 /// What one executed plan did.
@@ -171,7 +202,7 @@ pub struct ExecResult {
     /// Ticks with the moving arm (or what it holds) in collision, and idle-arm checks in
     /// collision.
     pub collision_ticks: usize,
-    /// The first few collisions.
+    /// The colliding pairs (up to 50 distinct ones).
     pub collisions: Vec<Collision>,
     /// Largest joint-space tracking error of the moving arm over free motions (rad).
     pub tracking_max_rad: f64,
@@ -187,6 +218,8 @@ pub struct ExecResult {
     pub obstacles_before: Vec<Pose>,
     /// Obstacles at the end.
     pub obstacles_after: Vec<Pose>,
+    /// Names and full sizes of the obstacles (m).
+    pub obstacle_boxes: Vec<(String, Vector3<f64>)>,
 }
 
 type Plant = MassScaled<RobotModel>;
@@ -229,6 +262,7 @@ pub struct Executor<'a> {
     rng: rand_pcg::Pcg64Mcg,
     t: f64,
     next_snapshot: f64,
+    next_powder: f64,
     out: ExecResult,
     /// Grasp poses (world x, y, yaw) of the obstacle being carried.
     picked: Option<(usize, [f64; 3])>,
@@ -274,7 +308,23 @@ fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The obstacles as they truly are: sampled on the scene's surface, they rest on the
+/// true one, `faults.table_dz` higher.
+pub fn on_true_surface(sampled: &[ObstacleSpec], faults: &Faults) -> Vec<ObstacleSpec> {
+    sampled
+        .iter()
+        .map(|o| {
+            let mut o = o.clone();
+            o.initial.translation.z += faults.table_dz;
+            o
+        })
+        .collect()
+}
+
 /// Perturbs the obstacles' poses by the perception error: what the planner is told.
+/// Perception reports each box's pose on the surface the planner believes in (position
+/// and yaw in the plane, the height from the surface model), so a surface height
+/// error shifts every grasp by the same amount; the perception error is in the plane.
 pub fn perceived(
     truth: &[ObstacleSpec],
     faults: &Faults,
@@ -309,8 +359,9 @@ pub fn perceived(
 }
 
 impl<'a> Executor<'a> {
-    /// An executor of a job of `spec` whose obstacles truly are `truth` (the planner was
-    /// told `spec.obstacles`), the surface `cfg.faults.table_dz` higher than the scene.
+    /// An executor of a job of `spec` whose obstacles truly are `truth` (see
+    /// [`on_true_surface`]; the planner was told `spec.obstacles`), the surface
+    /// `cfg.faults.table_dz` higher than the scene.
     pub fn new(
         bed: &'a Testbed,
         spec: &TaskSpec,
@@ -330,15 +381,7 @@ impl<'a> Executor<'a> {
         }
         let scene = &bed.scene;
         let surface_z = scene.surface_height() + f.table_dz;
-        // the true obstacles rest on the true surface
-        let truth: Vec<ObstacleSpec> = truth
-            .iter()
-            .map(|o| {
-                let mut o = o.clone();
-                o.initial.translation.z += f.table_dz;
-                o
-            })
-            .collect();
+        let truth = truth.to_vec();
         let mut obstacles = Obstacles::new();
         for o in &truth {
             let p = &o.initial;
@@ -445,6 +488,7 @@ impl<'a> Executor<'a> {
             powder_after: map.clone(),
             obstacles_before: before.clone(),
             obstacles_after: before,
+            obstacle_boxes: truth.iter().map(|o| (o.name.clone(), o.size)).collect(),
         };
         Ok(Self {
             bed,
@@ -460,6 +504,7 @@ impl<'a> Executor<'a> {
             rng: rand_pcg::Pcg64Mcg::seed_from_u64(cfg.seed),
             t: 0.0,
             next_snapshot: 0.0,
+            next_powder: 0.0,
             out,
             picked: None,
             force_ref: 0.0,
@@ -483,11 +528,24 @@ impl<'a> Executor<'a> {
                 }
                 Transition::Place { obstacle, .. } => {
                     let (first, rest) = segs.split_first().context("a place without motions")?;
-                    self.free(first)?;
+                    let stopped = self.free_guarded(first, true)?;
                     self.dwell(first.arm, 0.2)?;
-                    self.release(*obstacle)?;
-                    for s in rest {
-                        self.free(s)?;
+                    let planned = match step.state.obstacles.get(*obstacle) {
+                        Some(tamp_core::task::ObstacleState::Resting { pose }) => xy_yaw(pose),
+                        _ => bail!("the plan's place of obstacle {obstacle} leaves it held"),
+                    };
+                    self.release(*obstacle, planned)?;
+                    for (k, s) in rest.iter().enumerate() {
+                        if k == 0 && stopped {
+                            // the box touched down early: back off from where the hand is
+                            let mut s = s.clone();
+                            if let Some(q0) = s.path.first_mut() {
+                                q0.clone_from(&self.arms[s.arm.index()].hold);
+                            }
+                            self.free(&s)?;
+                        } else {
+                            self.free(s)?;
+                        }
                     }
                 }
                 Transition::Wipe { strip, .. } => {
@@ -548,13 +606,15 @@ impl<'a> Executor<'a> {
         for (o, t) in self.obstacles.all().iter().zip(&mut truth) {
             t.initial = o.pose;
         }
-        let offset = self.cfg.faults.table_dz
-            - if arm == ArmId::Wiper {
-                PAD_ALLOWANCE
-            } else {
-                0.0
-            };
-        let (mut w, robots, ids) = self.bed.world_of(&truth, [&q[0], &q[1]], offset, |i| {
+        // the wiper's sponge may press into the surface (and into the table where a
+        // lowered board leaves the table top level with it)
+        let dz = self.cfg.faults.table_dz;
+        let offsets = if arm == ArmId::Wiper {
+            [dz.min(0.0) - PAD_ALLOWANCE, dz - PAD_ALLOWANCE]
+        } else {
+            [0.0, dz]
+        };
+        let (mut w, robots, ids) = self.bed.world_of(&truth, [&q[0], &q[1]], offsets, |i| {
             if Some(i) == contact {
                 CONTACT_SHRINK
             } else {
@@ -583,10 +643,18 @@ impl<'a> Executor<'a> {
 
     fn note_collision(&mut self, arm: ArmId, pair: &CollisionPair) {
         self.out.collision_ticks += 1;
-        if self.out.collisions.len() < 20 {
-            let what = self.describe(arm, pair);
+        let what = self.describe(arm, pair);
+        if let Some(c) = self
+            .out
+            .collisions
+            .iter_mut()
+            .find(|c| c.what == what && c.segment == self.segment)
+        {
+            c.ticks += 1;
+        } else if self.out.collisions.len() < 50 {
             self.out.collisions.push(Collision {
                 t: self.t,
+                ticks: 1,
                 arm: arm.name(),
                 segment: self.segment.clone(),
                 what,
@@ -705,7 +773,12 @@ impl<'a> Executor<'a> {
             return;
         }
         self.next_snapshot = self.t + 1.0 / self.cfg.record_hz;
+        let powder = (force || self.t + 1e-9 >= self.next_powder).then(|| {
+            self.next_powder = self.t + POWDER_EVERY;
+            dirt_grid(&self.map)
+        });
         self.out.snapshots.push(Snapshot {
+            powder,
             t: self.t,
             q: [
                 self.arms[0].bed.plant.q().to_vec(),
@@ -729,6 +802,13 @@ impl<'a> Executor<'a> {
 
     /// A planned free segment: the polyline, timed rest to rest.
     fn free(&mut self, seg: &Segment) -> Result<()> {
+        self.free_guarded(seg, false).map(|_| ())
+    }
+
+    /// [`Self::free`]; with `guard`, the motion stops where the contact force on what the
+    /// arm carries first exceeds [`PLACE_FORCE`] (a box put down on a surface higher than
+    /// planned), and the arm is held there. Returns whether it stopped early.
+    fn free_guarded(&mut self, seg: &Segment, guard: bool) -> Result<bool> {
         let arm = seg.arm;
         let contact = match seg.kind {
             SegmentKind::Reach { obstacle } | SegmentKind::Release { obstacle } => Some(obstacle),
@@ -752,7 +832,7 @@ impl<'a> Executor<'a> {
             .map(|w| max_abs_diff(&w[0], &w[1]))
             .sum();
         if seg.path.len() < 2 || length < 1e-9 {
-            return Ok(());
+            return Ok(false);
         }
         let s = self.cfg.speed_scale;
         let limits: Vec<JointLimits> = self.arms[arm.index()]
@@ -773,6 +853,13 @@ impl<'a> Executor<'a> {
         let n = (traj.duration() / DT).ceil() as usize;
         let dof = limits.len();
         let (mut q, mut qd, mut qdd) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
+        // the guard watches the last few centimetres of the tool's way down only
+        let model = Arc::clone(&self.arms[arm.index()].model);
+        let tool = self.bed.arm(arm).tool_link;
+        let goal = match seg.path.last() {
+            Some(q) => model.link_pose(q, tool)?.translation.vector,
+            None => Vector3::zeros(),
+        };
         for k in 1..=n + 100 {
             let t = (k as f64 * DT).min(traj.duration());
             traj.sample_into(t, &mut q, &mut qd, &mut qdd);
@@ -781,14 +868,23 @@ impl<'a> Executor<'a> {
                 qd.fill(0.0);
                 qdd.fill(0.0);
             }
-            self.tick(arm, &q, &qd, &qdd, None)?;
-            let e = max_abs_diff(self.arms[arm.index()].bed.plant.q(), &q);
+            let rec = self.tick(arm, &q, &qd, &qdd, None)?;
+            let a = &mut self.arms[arm.index()];
+            let e = max_abs_diff(a.bed.plant.q(), &q);
             self.out.tracking_max_rad = self.out.tracking_max_rad.max(e);
+            if guard
+                && rec.normal_force > PLACE_FORCE
+                && (model.link_pose(&q, tool)?.translation.vector - goal).norm() < GUARD_RANGE
+            {
+                let here = a.bed.plant.q().to_vec();
+                a.hold = here;
+                return Ok(true);
+            }
         }
         if let Some(last) = seg.path.last() {
             self.arms[arm.index()].hold.clone_from(last);
         }
-        Ok(())
+        Ok(false)
     }
 
     fn grasp(&mut self, obstacle: usize) -> Result<()> {
@@ -797,12 +893,35 @@ impl<'a> Executor<'a> {
         let poses = g.world_link_poses()?;
         let at = poses[tool];
         self.obstacles.grasp(obstacle, tool, &at)?;
-        self.picked = Some((obstacle, xy_yaw(&self.obstacles.get(obstacle)?.pose)));
+        let o = self.obstacles.get(obstacle)?;
+        // the box's bottom face touches what it is put down on: a stiff contact at its
+        // corners and centre, in the hand link's frame
+        let in_hand = at.inverse() * o.pose;
+        let h = o.half_extents;
+        let mut pad = PadContact::grid(tool, h.x, h.y, 2, 2);
+        pad.points = [
+            (-1.0, -1.0),
+            (-1.0, 1.0),
+            (1.0, -1.0),
+            (1.0, 1.0),
+            (0.0, 0.0),
+        ]
+        .iter()
+        .map(|(u, v)| (in_hand * Point3::new(u * h.x, v * h.y, -h.z)).coords)
+        .collect();
+        pad.half_extents = [h.x, h.y];
+        pad.stiffness = BOX_STIFFNESS;
+        pad.damping = 2.0 * (BOX_STIFFNESS * 2.0).sqrt();
+        self.picked = Some((obstacle, xy_yaw(&o.pose)));
+        self.arms[ArmId::Gripper.index()]
+            .bed
+            .plant
+            .set_pad(Some(pad))?;
         self.map.block_resting(&self.obstacles);
         Ok(())
     }
 
-    fn release(&mut self, obstacle: usize) -> Result<()> {
+    fn release(&mut self, obstacle: usize, planned: [f64; 3]) -> Result<()> {
         let Some((held, from)) = self.picked else {
             bail!("placing obstacle {obstacle}, but the hand holds nothing");
         };
@@ -810,12 +929,14 @@ impl<'a> Executor<'a> {
             bail!("placing obstacle {obstacle}, but the hand holds {held}");
         }
         self.obstacles.release(obstacle, self.surface_z)?;
+        self.arms[ArmId::Gripper.index()].bed.plant.set_pad(None)?;
         self.picked = None;
         self.map.block_resting(&self.obstacles);
         self.out.moves.push(Move {
             obstacle,
             from,
             to: xy_yaw(&self.obstacles.get(obstacle)?.pose),
+            planned,
         });
         Ok(())
     }
@@ -864,6 +985,19 @@ impl<'a> Executor<'a> {
         let hover = model.link_pose(&q_hover, tool)?;
         let contact = model.link_pose(&q_contact, tool)?;
         self.begin_segment(arm, &format!("{:?}", approach.kind), None)?;
+        // tare the F/T sensor in free air at the hover pose
+        let zeros = vec![0.0; dof];
+        let mut sum = Vector3::zeros();
+        let n_tare = (TARE_TIME / DT).round() as usize;
+        for _ in 0..n_tare {
+            sum += self
+                .tick(arm, &q_hover, &zeros, &zeros, None)?
+                .measured_force;
+        }
+        self.arms[arm.index()]
+            .bed
+            .sensor
+            .tare(&(sum / n_tare as f64));
         let mut log = StripLog {
             strip,
             t: Vec::new(),

@@ -5,6 +5,8 @@
 //! obstacles are lifted off.
 
 pub mod exec;
+mod plots;
+mod record;
 
 use crate::bench_plan::motion_planners;
 use crate::testbed::Testbed;
@@ -153,9 +155,10 @@ pub fn run(mut args: Args) -> Result<()> {
         trials_bar.set_message(format!("trial {trial}"));
         let trial_seed = args.seed.wrapping_mul(1000).wrapping_add(trial as u64);
         let mut rng = Pcg64Mcg::seed_from_u64(trial_seed);
-        let truth = random_obstacles(&bed.scene, &counts, &mut rng)
+        let sampled = random_obstacles(&bed.scene, &counts, &mut rng)
             .context("placing the obstacles at random")?;
-        let seen = exec::perceived(&truth, &faults, &mut rng);
+        let truth = exec::on_true_surface(&sampled, &faults);
+        let seen = exec::perceived(&sampled, &faults, &mut rng);
         let spec = TaskSpec::from_scene(&bed.scene, seen)?;
         phase_bar.set_message("planning");
         phase_bar.set_length(1);
@@ -239,7 +242,6 @@ pub fn run(mut args: Args) -> Result<()> {
         }
         trials_bar.inc(1);
     }
-    phase_bar.finish_and_clear();
     trials_bar.finish_and_clear();
     let summary = summarize(&trials, &results, wall.elapsed().as_secs_f64());
     print_table(&trials, &summary);
@@ -254,6 +256,58 @@ pub fn run(mut args: Args) -> Result<()> {
         "trials": trials,
         "summary": summary,
     });
+    // figures and the recording
+    let mut written = Vec::new();
+    let all: Vec<&exec::StripLog> = results
+        .iter()
+        .flatten()
+        .flat_map(|r| r.strips.iter())
+        .collect();
+    if !all.is_empty() {
+        let p = out_dir.join("fig7_force.svg");
+        plots::force(
+            &p,
+            &format!(
+                "Normal force of every strip ({} strips, {} trials; cf. paper Fig. 7)",
+                all.len(),
+                results.iter().flatten().count()
+            ),
+            &all,
+            args.force,
+        )?;
+        written.push(p);
+    }
+    for (k, r) in results.iter().enumerate() {
+        let Some(r) = r else { continue };
+        let p = out_dir.join(format!("trial{k}_force.svg"));
+        let strips: Vec<_> = r.strips.iter().collect();
+        plots::force(
+            &p,
+            &format!("Trial {k}: normal force per strip"),
+            &strips,
+            args.force,
+        )?;
+        written.push(p);
+        let p = out_dir.join(format!("trial{k}_powder.svg"));
+        plots::powder(
+            &p,
+            &format!("Trial {k}: powder before and after, obstacle moves (cf. paper Fig. 8)"),
+            &bed,
+            r,
+        )?;
+        written.push(p);
+    }
+    if !args.no_record {
+        let p = out_dir.join("run.mcap");
+        phase_bar.set_message("recording");
+        let n = record::write(&p, &bed, &results, faults.table_dz)?;
+        println!("recorded {n} messages");
+        written.push(p);
+    }
+    phase_bar.finish_and_clear();
+    for p in &written {
+        println!("wrote {}", p.display());
+    }
     let path = out_dir.join("results.json");
     let tmp = out_dir.join("results.json.partial");
     std::fs::write(&tmp, serde_json::to_string_pretty(&doc)?)
