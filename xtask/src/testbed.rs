@@ -41,6 +41,9 @@ pub const CONTACT_SHRINK: f64 = 0.006;
 /// Height above the surface of the space the wiper needs over a strip, which the
 /// gripper arm must keep out of for the strip to be wiped (m).
 pub const WIPER_SPACE_HEIGHT: f64 = 0.25;
+/// The margin of the robots' collision primitives over the parts they model (m;
+/// docs/robots.md): arm capsules, bases, the F/T sensor, the wiper holder, the fingers.
+pub const MODEL_MARGIN: f64 = 0.005;
 /// Random restarts of one IK call in the task planner.
 pub const IK_ATTEMPTS: u32 = 8;
 
@@ -291,7 +294,70 @@ impl Testbed {
         offsets: [f64; 2],
         shrink: impl Fn(usize) -> f64,
     ) -> geom_gjk::Result<(CollisionWorld, [RobotId; 2], Vec<ObjectId>)> {
+        let colliders = ArmId::BOTH.map(|id| &self.arm(id).collider);
+        self.world_with(colliders, obstacles, arms, offsets, shrink)
+    }
+
+    /// The arms' collision models without their margins: every primitive
+    /// [`MODEL_MARGIN`] smaller (radii, half lengths, box half extents), except the
+    /// sponge's, whose box is only 2 mm larger than the sponge on its sides and not at
+    /// all on its contact face (docs/robots.md). What the execution check counts as a
+    /// collision is then a collision of the parts themselves.
+    pub fn true_colliders(&self) -> Result<[Arc<RobotCollider>; 2]> {
+        Ok([
+            self.true_collider_without(ArmId::Wiper, &[])?,
+            self.true_collider_without(ArmId::Gripper, &[])?,
+        ])
+    }
+
+    /// The true collision model of arm `id` (see [`Testbed::true_colliders`]) without
+    /// the primitives of the links named in `links`.
+    pub fn true_collider_without(&self, id: ArmId, links: &[String]) -> Result<Arc<RobotCollider>> {
+        {
+            let a = self.arm(id);
+            let mut g = a.collider.geometry().clone();
+            g.shapes.retain(|s| {
+                g.link_names
+                    .get(s.link)
+                    .is_none_or(|n| !links.iter().any(|l| l == n))
+            });
+            let names = g.link_names.clone();
+            for s in &mut g.shapes {
+                if names.get(s.link).is_some_and(|n| n.contains("sponge")) {
+                    continue;
+                }
+                let less = |x: &mut f64| *x = (*x - MODEL_MARGIN).max(1e-4);
+                match &mut s.shape {
+                    Shape::Sphere { radius } | Shape::Capsule { radius, .. } => less(radius),
+                    Shape::Cylinder {
+                        half_length,
+                        radius,
+                    } => {
+                        less(half_length);
+                        less(radius);
+                    }
+                    Shape::Box { half_extents } => half_extents.iter_mut().for_each(less),
+                    Shape::Convex { .. } => {}
+                }
+            }
+            Ok(Arc::new(
+                RobotCollider::from_kinematics((*a.model).clone(), &g)
+                    .with_context(|| format!("true collision model of {}", a.name))?,
+            ))
+        }
+    }
+
+    /// [`Testbed::world_of`] with other collision models of the arms.
+    pub fn world_with(
+        &self,
+        colliders: [&Arc<RobotCollider>; 2],
+        obstacles: &[tamp_core::task::ObstacleSpec],
+        arms: [&[f64]; 2],
+        offsets: [f64; 2],
+        shrink: impl Fn(usize) -> f64,
+    ) -> geom_gjk::Result<(CollisionWorld, [RobotId; 2], Vec<ObjectId>)> {
         let scene = &self.scene;
+
         let mut w = CollisionWorld::new();
         let mut table = scene.table.pose();
         table.translation.z += offsets[0];
@@ -314,7 +380,12 @@ impl Testbed {
         let mut ids = Vec::with_capacity(2);
         for id in ArmId::BOTH {
             let a = self.arm(id);
-            ids.push(w.add_robot(&a.name, Arc::clone(&a.collider), a.base, arms[id.index()])?);
+            ids.push(w.add_robot(
+                &a.name,
+                Arc::clone(colliders[id.index()]),
+                a.base,
+                arms[id.index()],
+            )?);
         }
         let robots = [ids[0], ids[1]];
         let mut objects = Vec::new();

@@ -17,7 +17,7 @@
 //! - a grasp attaches the obstacle where it truly is relative to the hand (perception
 //!   error included), a place releases it onto the true surface below the hand.
 
-use crate::testbed::{CONTACT_SHRINK, OBSTACLE_SHRINK, PAD_ALLOWANCE, Testbed};
+use crate::testbed::{OBSTACLE_SHRINK, PAD_ALLOWANCE, Testbed};
 use anyhow::{Context, Result, anyhow, bail};
 use geom_gjk::{ArmChecker, CheckerOptions, CollisionPair, EnvSource, PartSource};
 use kin_urdf::{IkConfig, IkSolver, RobotModel};
@@ -254,8 +254,12 @@ pub struct Executor<'a> {
     obstacles: Obstacles,
     truth: Vec<ObstacleSpec>,
     map: PowderMap,
-    /// Moving arm's checker for the current segment.
-    checker: Option<ArmChecker>,
+    /// Moving arm's checks for the current segment.
+    checker: Vec<ArmChecker>,
+    /// The gripper arm's true collision model less its hand and fingers.
+    gripper_no_hand: Arc<geom_gjk::RobotCollider>,
+    /// The arms' collision models without margins.
+    colliders: [Arc<geom_gjk::RobotCollider>; 2],
     segment: String,
     surface_z: f64,
     wiper_ik: IkSolver<RobotModel>,
@@ -497,7 +501,10 @@ impl<'a> Executor<'a> {
             obstacles,
             truth,
             map,
-            checker: None,
+            checker: Vec::new(),
+            gripper_no_hand: bed
+                .true_collider_without(ArmId::Gripper, &bed.arm(ArmId::Gripper).touch_links)?,
+            colliders: bed.true_colliders()?,
             segment: String::new(),
             surface_z,
             wiper_ik,
@@ -587,9 +594,9 @@ impl<'a> Executor<'a> {
     /// [`CONTACT_SHRINK`] smaller, as the planner does). Also checks the idle arm once.
     fn begin_segment(&mut self, arm: ArmId, kind: &str, contact: Option<usize>) -> Result<()> {
         self.segment = kind.to_string();
-        self.checker = Some(self.checker_for(arm, contact)?);
+        self.checker = self.checker_for(arm, contact)?;
         let idle = arm.other();
-        let c = self.checker_for(idle, None)?;
+        let c = self.checker_in(idle, None, false)?;
         let q = self.arms[idle.index()].bed.plant.q().to_vec();
         if let Some(pair) = c.first_collision(&q)? {
             self.note_collision(idle, &pair);
@@ -597,14 +604,35 @@ impl<'a> Executor<'a> {
         Ok(())
     }
 
-    fn checker_for(&mut self, arm: ArmId, contact: Option<usize>) -> Result<ArmChecker> {
+    /// The checks of `arm`'s motions: one of the whole arm against the world; when the
+    /// hand closes on or lets go of obstacle `contact`, that obstacle is left out of it
+    /// and a second check holds it against the arm less its hand and fingers (which may
+    /// touch what they grasp, as they may touch what they hold).
+    fn checker_for(&mut self, arm: ArmId, contact: Option<usize>) -> Result<Vec<ArmChecker>> {
+        let mut out = vec![self.checker_in(arm, contact, false)?];
+        if contact.is_some() && arm == ArmId::Gripper {
+            out.push(self.checker_in(arm, contact, true)?);
+        }
+        Ok(out)
+    }
+
+    fn checker_in(
+        &mut self,
+        arm: ArmId,
+        contact: Option<usize>,
+        without_hand: bool,
+    ) -> Result<ArmChecker> {
         let q = [
             self.arms[0].bed.plant.q().to_vec(),
             self.arms[1].bed.plant.q().to_vec(),
         ];
         let mut truth = self.truth.clone();
-        for (o, t) in self.obstacles.all().iter().zip(&mut truth) {
+        for (i, (o, t)) in self.obstacles.all().iter().zip(&mut truth).enumerate() {
             t.initial = o.pose;
+            if Some(i) == contact && !without_hand {
+                // out of the way, far below the table
+                t.initial.translation.z -= 10.0;
+            }
         }
         // the wiper's sponge may press into the surface (and into the table where a
         // lowered board leaves the table top level with it)
@@ -614,13 +642,16 @@ impl<'a> Executor<'a> {
         } else {
             [0.0, dz]
         };
-        let (mut w, robots, ids) = self.bed.world_of(&truth, [&q[0], &q[1]], offsets, |i| {
-            if Some(i) == contact {
-                CONTACT_SHRINK
-            } else {
-                OBSTACLE_SHRINK
-            }
-        })?;
+        let colliders = if without_hand {
+            [&self.colliders[0], &self.gripper_no_hand]
+        } else {
+            [&self.colliders[0], &self.colliders[1]]
+        };
+        let (mut w, robots, ids) =
+            self.bed
+                .world_with(colliders, &truth, [&q[0], &q[1]], offsets, |_| {
+                    OBSTACLE_SHRINK
+                })?;
         let gripper = self.bed.arm(ArmId::Gripper);
         if let Some((held, _)) = self.picked {
             let tool = w.link_pose(robots[ArmId::Gripper.index()], &gripper.tool_name)?;
@@ -743,9 +774,14 @@ impl<'a> Executor<'a> {
             self.obstacles.update(poses)?;
         }
         let qa = self.arms[arm.index()].bed.plant.q().to_vec();
-        if let Some(c) = &self.checker
-            && let Some(pair) = c.first_collision(&qa)?
-        {
+        let mut hit = None;
+        for c in &self.checker {
+            if let Some(pair) = c.first_collision(&qa)? {
+                hit = Some(pair);
+                break;
+            }
+        }
+        if let Some(pair) = hit {
             self.note_collision(arm, &pair);
         }
         if arm == ArmId::Wiper {

@@ -104,6 +104,26 @@ pub fn run(mut args: Args) -> Result<()> {
     if !(args.plan_timeout > 0.0 && args.plan_timeout.is_finite()) {
         bail!("--plan-timeout must be a positive number of seconds");
     }
+    if !(args.force > 0.0 && args.force.is_finite()) {
+        bail!("--force must be a positive number of newtons");
+    }
+    if !(args.speed_scale > 0.0 && args.speed_scale <= 1.0) {
+        bail!("--speed-scale must be in (0, 1]");
+    }
+    if !(args.table_error_mm.abs() < 20.0
+        && args.pose_error_mm >= 0.0
+        && args.pose_error_mm <= 20.0
+        && args.yaw_error_deg >= 0.0
+        && args.yaw_error_deg <= 20.0
+        && args.ft_noise >= 0.0
+        && args.ft_bias.is_finite()
+        && args.mass_error > -0.9
+        && args.mass_error < 10.0)
+    {
+        bail!(
+            "fault sizes out of range: |table error| < 20 mm, pose error 0..20 mm, yaw error 0..20 deg, F/T noise >= 0, mass error in (-0.9, 10)"
+        );
+    }
     let root = crate::repo_root();
     let scene = args
         .scene
@@ -487,4 +507,225 @@ fn print_table(trials: &[Value], s: &Value) {
         s["trials_ok"],
         s["trials"]
     );
+}
+
+#[cfg(test)]
+mod tests {
+    //! The evaluation end to end on the bundled test bed (one trial each, a few seconds),
+    //! and its answers to bad input.
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: Args,
+    }
+
+    fn args(extra: &[&str], out: &std::path::Path) -> Args {
+        let mut v = vec!["eval-wipe", "--out", out.to_str().expect("utf-8 path")];
+        v.extend_from_slice(extra);
+        Cli::try_parse_from(v).expect("valid arguments").args
+    }
+
+    fn out_dir(name: &str) -> PathBuf {
+        let d = crate::repo_root().join("target/test-eval-wipe").join(name);
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    fn results(dir: &std::path::Path) -> Value {
+        let text = std::fs::read_to_string(dir.join("results.json")).expect("results.json");
+        serde_json::from_str(&text).expect("results.json is JSON")
+    }
+
+    #[test]
+    fn one_trial_clears_and_wipes_the_region_without_collision_and_records_it() {
+        let dir = out_dir("nominal");
+        run(args(&["--trials", "1", "--seed", "3"], &dir)).expect("the trial runs");
+        let doc = results(&dir);
+        assert_eq!(doc["complete"], true);
+        let s = &doc["summary"];
+        for key in [
+            "coverage_pct_min",
+            "coverage_pct_mean",
+            "coverage_pct_max",
+            "removal_pct_min",
+            "removal_pct_mean",
+            "removal_pct_max",
+            "force_min_n",
+            "force_rms_error_n",
+            "collisions",
+            "plan_s_mean",
+            "wall_s",
+        ] {
+            assert!(s.get(key).is_some(), "summary lacks {key}");
+        }
+        let t = &doc["trials"][0];
+        assert_eq!(t["status"], "ok");
+        assert!(t["coverage_pct"].as_f64().unwrap() >= 99.5, "{t}");
+        let removal = t["removal_pct"].as_f64().unwrap();
+        assert!(removal > 90.0 && removal < 100.0, "{removal}");
+        assert_eq!(t["collisions"], 0, "{}", t["collision_details"]);
+        assert_eq!(t["strips"], 3);
+        assert!(t["obstacle_moves"].as_u64().unwrap() >= 1);
+        // the force after the ramp within +/- 1 N of 10 N, contact never lost
+        let (lo, hi) = (
+            t["force_min_n"].as_f64().unwrap(),
+            t["force_max_n"].as_f64().unwrap(),
+        );
+        assert!(lo > 9.0 && hi < 11.0, "{lo} .. {hi}");
+        assert!(t["force_min_contact_n"].as_f64().unwrap() > 0.0);
+        // every place came to rest where the plan put it
+        for m in t["moves"].as_array().unwrap() {
+            let (a, b) = (&m["to"], &m["planned"]);
+            let d = (a[0].as_f64().unwrap() - b[0].as_f64().unwrap())
+                .hypot(a[1].as_f64().unwrap() - b[1].as_f64().unwrap());
+            assert!(d < 0.003, "placed {d} m from the plan");
+        }
+        // figures
+        for f in ["fig7_force.svg", "trial0_force.svg", "trial0_powder.svg"] {
+            let text = std::fs::read_to_string(dir.join(f)).expect(f);
+            assert!(text.contains("<svg") && text.contains("</svg>"), "{f}");
+        }
+        // the recording reads back: every topic, Foxglove schema names, times in order
+        let bytes = std::fs::read(dir.join("run.mcap")).expect("run.mcap");
+        let mut topics = std::collections::BTreeMap::<String, (String, usize)>::new();
+        let mut last_tf = 0u64;
+        for m in mcap::MessageStream::new(&bytes).expect("an MCAP file") {
+            let m = m.expect("a message");
+            let schema = m
+                .channel
+                .schema
+                .as_ref()
+                .map(|s| s.name.clone())
+                .unwrap_or_default();
+            let e = topics.entry(m.channel.topic.clone()).or_insert((schema, 0));
+            e.1 += 1;
+            if m.channel.topic == "/tf" {
+                assert!(m.log_time >= last_tf);
+                last_tf = m.log_time;
+                let v: Value = serde_json::from_slice(&m.data).expect("JSON");
+                // 2 arms' links and 3 obstacles
+                assert!(v["transforms"].as_array().unwrap().len() > 20);
+            }
+        }
+        assert_eq!(topics["/tf"].0, "foxglove.FrameTransforms");
+        assert_eq!(topics["/scene"].0, "foxglove.SceneUpdate");
+        assert_eq!(topics["/obstacles"].0, "foxglove.SceneUpdate");
+        assert_eq!(topics["/powder"].0, "foxglove.Grid");
+        let sim = t["exec_sim_s"].as_f64().unwrap();
+        // 50 Hz snapshots of the whole trial
+        let n_tf = topics["/tf"].1 as f64;
+        assert!(
+            (n_tf - 50.0 * sim).abs() < 0.02 * 50.0 * sim + 5.0,
+            "{n_tf} for {sim} s"
+        );
+        assert_eq!(topics["/force"].1, topics["/tf"].1);
+        assert!(topics["/powder"].1 >= 2);
+    }
+
+    #[test]
+    fn a_lower_surface_and_a_biased_sensor_are_absorbed_by_the_guarded_touch_down() {
+        let dir = out_dir("faults");
+        run(args(
+            &[
+                "--trials",
+                "1",
+                "--seed",
+                "1",
+                "--table-error-mm",
+                "-10",
+                "--ft-bias",
+                "0.5",
+                "--mass-error",
+                "0.1",
+                "--no-record",
+            ],
+            &dir,
+        ))
+        .expect("the trial runs");
+        let t = &results(&dir)["trials"][0];
+        assert_eq!(t["status"], "ok", "{t}");
+        assert_eq!(t["collisions"], 0, "{}", t["collision_details"]);
+        assert!(t["coverage_pct"].as_f64().unwrap() >= 99.0);
+        for s in t["strip_details"].as_array().unwrap() {
+            // touch-down found the surface 1 cm below where the plan had it
+            let off = s["touchdown_offset_m"].as_f64().unwrap();
+            assert!((off + 0.010).abs() < 0.001, "{off}");
+            // the tare took the 0.5 N bias out: the true force sits on 10 N
+            assert!(s["force_rms_error_n"].as_f64().unwrap() < 0.1, "{s}");
+        }
+        assert!(!dir.join("run.mcap").exists());
+    }
+
+    #[test]
+    fn bad_input_is_a_clear_error_and_leaves_no_results() {
+        let root = crate::repo_root();
+        let dir = out_dir("bad");
+        std::fs::create_dir_all(&dir).unwrap();
+        let text = std::fs::read_to_string(root.join("assets/scenes/testbed.toml")).unwrap();
+        // a broken scene: the region bigger than the surface it lies on
+        let broken = dir.join("broken.toml");
+        std::fs::write(
+            &broken,
+            text.replace("size = [0.30, 0.50]", "size = [0.30, 2.50]"),
+        )
+        .unwrap();
+        let err = run(args(
+            &["--scene", broken.to_str().unwrap(), "--trials", "1"],
+            &dir,
+        ))
+        .unwrap_err();
+        let msg = format!("{err:#}");
+        assert!(
+            msg.contains("broken.toml") && msg.contains("region"),
+            "{msg}"
+        );
+        // no reachability models
+        let empty = dir.join("no-models");
+        std::fs::create_dir_all(&empty).unwrap();
+        let err = run(args(
+            &["--models", empty.to_str().unwrap(), "--trials", "1"],
+            &dir,
+        ))
+        .unwrap_err();
+        assert!(format!("{err:#}").contains("train-svm"), "{err:#}");
+        // nonsense options
+        assert!(run(args(&["--trials", "0"], &dir)).is_err());
+        assert!(run(args(&["--force=-3"], &dir)).is_err());
+        assert!(run(args(&["--speed-scale", "1.5"], &dir)).is_err());
+        assert!(run(args(&["--table-error-mm", "50"], &dir)).is_err());
+        assert!(!dir.join("results.json").exists());
+    }
+
+    #[test]
+    fn perception_error_stays_within_its_bounds_and_the_truth_follows_the_surface() {
+        let root = crate::repo_root();
+        let scene =
+            tamp_core::scene::Scene::from_file(&root.join("assets/scenes/testbed.toml")).unwrap();
+        let mut rng = Pcg64Mcg::seed_from_u64(5);
+        let sampled = random_obstacles(&scene, &[("A", 2), ("B", 1)], &mut rng).unwrap();
+        let faults = Faults {
+            pose_xy: 0.005,
+            pose_yaw: 3f64.to_radians(),
+            table_dz: 0.01,
+            ..Faults::default()
+        };
+        let truth = exec::on_true_surface(&sampled, &faults);
+        let seen = exec::perceived(&sampled, &faults, &mut rng);
+        let mut moved = 0.0;
+        for ((s, t), p) in sampled.iter().zip(&truth).zip(&seen) {
+            assert!((t.initial.translation.z - s.initial.translation.z - 0.01).abs() < 1e-12);
+            let d = p.initial.translation.vector - s.initial.translation.vector;
+            assert!(
+                d.x.abs() <= 0.005 && d.y.abs() <= 0.005 && d.z == 0.0,
+                "{d}"
+            );
+            let a = (p.initial.rotation * s.initial.rotation.inverse()).angle();
+            assert!(a <= 3f64.to_radians() + 1e-12, "{a}");
+            moved += d.norm();
+        }
+        assert!(moved > 0.0);
+    }
 }
