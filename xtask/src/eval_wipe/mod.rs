@@ -703,7 +703,7 @@ mod tests {
     fn perception_error_stays_within_its_bounds_and_the_truth_follows_the_surface() {
         let root = crate::repo_root();
         let scene =
-            tamp_core::scene::Scene::from_file(&root.join("assets/scenes/testbed.toml")).unwrap();
+            tamp_core::scene::Scene::from_file(root.join("assets/scenes/testbed.toml")).unwrap();
         let mut rng = Pcg64Mcg::seed_from_u64(5);
         let sampled = random_obstacles(&scene, &[("A", 2), ("B", 1)], &mut rng).unwrap();
         let faults = Faults {
