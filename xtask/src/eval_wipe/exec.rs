@@ -41,6 +41,9 @@ pub const DT: f64 = 1e-3;
 pub const K_SPONGE: f64 = 5000.0;
 /// The 140 x 50 mm sponge (assets/robots/indy7).
 pub const PAD_HALF: [f64; 2] = [0.07, 0.025];
+/// How far above the touch-down height the pad is withdrawn while the force ramps out
+/// (m), so that the joint task does not press again once the force task is gone.
+const RELEASE_CLEARANCE: f64 = 0.001;
 /// How long the F/T sensor is averaged in free air before each strip (s).
 const TARE_TIME: f64 = 0.1;
 /// Powder map cell (m).
@@ -1188,7 +1191,7 @@ impl<'a> Executor<'a> {
         let n_rel = (0.6 / DT) as usize;
         for k in 1..=n_rel {
             let s = min_jerk(k as f64 / (0.45 / DT));
-            let target = at_height(&end, z_press + delta * s);
+            let target = at_height(&end, z_press + (delta + RELEASE_CLEARANCE) * s);
             q_ref = self.wiper_ik(&target, &q_ref)?;
             step(self, &q_ref, None, &mut log)?;
         }

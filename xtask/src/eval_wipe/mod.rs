@@ -214,7 +214,7 @@ pub fn run(mut args: Args) -> Result<()> {
         let plan = match plan {
             Ok(p) => p,
             Err(e) => {
-                bars.println(format!("trial {trial}: no plan: {e}"))?;
+                say(&bars, format!("trial {trial}: no plan: {e}"))?;
                 trials.push(json!({"trial": trial, "seed": trial_seed, "status": "no plan", "error": e, "plan_s": plan_s}));
                 results.push(None);
                 trials_bar.inc(1);
@@ -240,22 +240,25 @@ pub fn run(mut args: Args) -> Result<()> {
         match res {
             Ok(r) => {
                 let v = trial_json(trial, trial_seed, &plan, plan_s, exec_wall, &r);
-                bars.println(format!(
-                    "trial {trial}: coverage {:.2} %, removal {:.2} %, {} strips, {} moves, {} collision ticks, plan {:.2} s, sim {:.1} s in {:.1} s",
-                    v["coverage_pct"].as_f64().unwrap_or(0.0),
-                    v["removal_pct"].as_f64().unwrap_or(0.0),
-                    r.strips.len(),
-                    r.moves.len(),
-                    r.collision_ticks,
-                    plan_s,
-                    r.sim_s,
-                    exec_wall
-                ))?;
+                say(
+                    &bars,
+                    format!(
+                        "trial {trial}: coverage {:.2} %, removal {:.2} %, {} strips, {} moves, {} collision ticks, plan {:.2} s, sim {:.1} s in {:.1} s",
+                        v["coverage_pct"].as_f64().unwrap_or(0.0),
+                        v["removal_pct"].as_f64().unwrap_or(0.0),
+                        r.strips.len(),
+                        r.moves.len(),
+                        r.collision_ticks,
+                        plan_s,
+                        r.sim_s,
+                        exec_wall
+                    ),
+                )?;
                 trials.push(v);
                 results.push(Some(r));
             }
             Err(e) => {
-                bars.println(format!("trial {trial}: execution failed: {e:#}"))?;
+                say(&bars, format!("trial {trial}: execution failed: {e:#}"))?;
                 trials.push(json!({"trial": trial, "seed": trial_seed, "status": "execution failed", "error": format!("{e:#}"), "plan_s": plan_s}));
                 results.push(None);
             }
@@ -340,6 +343,16 @@ pub fn run(mut args: Args) -> Result<()> {
             args.trials,
             path.display()
         );
+    }
+    Ok(())
+}
+
+/// A line above the progress bars, or on stderr when they are hidden (no terminal).
+fn say(bars: &MultiProgress, line: String) -> Result<()> {
+    if bars.is_hidden() {
+        eprintln!("{line}");
+    } else {
+        bars.println(line)?;
     }
     Ok(())
 }
@@ -460,26 +473,32 @@ fn print_table(trials: &[Value], s: &Value) {
     );
     for t in trials {
         if t["status"] != "ok" {
-            println!("{:>5} {}", t["trial"], t["status"].as_str().unwrap_or("?"));
+            println!(
+                "{:>5} {}",
+                t["trial"].as_u64().unwrap_or(0),
+                t["status"].as_str().unwrap_or("?")
+            );
             continue;
         }
         println!(
             "{:>5} {:>8.2}% {:>8.2}% {:>7.2} {:>7.1} {:>6} {:>5} {:>7.2} {:>7.2} {:>7.3} {:>5}",
-            t["trial"],
+            t["trial"].as_u64().unwrap_or(0),
             f(&t["coverage_pct"]),
             f(&t["removal_pct"]),
             f(&t["plan_s"]),
             f(&t["exec_sim_s"]),
-            t["strips"],
-            t["obstacle_moves"],
+            t["strips"].as_u64().unwrap_or(0),
+            t["obstacle_moves"].as_u64().unwrap_or(0),
             f(&t["force_min_n"]),
             f(&t["force_max_n"]),
             f(&t["force_rms_error_n"]),
-            t["collisions"]
+            t["collisions"].as_u64().unwrap_or(0)
         );
     }
     println!();
-    println!("Table 3 (paper: powder removal 91.5 / 97.4 / - % min / mean / max over 10 trials)");
+    println!(
+        "Table 3 (paper, camera-measured powder removal over 10 trials: 91.5 / 97.4 / 100 % min / mean / max)"
+    );
     println!("{:>22} {:>8} {:>8} {:>8}", "", "min", "mean", "max");
     println!(
         "{:>22} {:>7.2}% {:>7.2}% {:>7.2}%",
