@@ -120,9 +120,14 @@ pub fn write_allowed_collisions(
     })
 }
 
-/// The contents of `extras.toml`: per-joint values the URDF format cannot hold.
+/// The contents of `extras.toml`: per-joint values the URDF format cannot hold. An
+/// unknown table (a misspelt `[armatures]`) is an error, not silently ignored.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Extras {
+    /// The robot the file is for (informative).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<String>,
     /// Rotor armature (reflected rotor inertia, kg m^2 or kg), by joint name.
     #[serde(default)]
     pub armature: BTreeMap<String, f64>,

@@ -320,6 +320,10 @@ fn sidecars_are_loaded_beside_the_urdf() {
         kin_urdf::sidecar::read_extras(dir.join("extras.toml")),
         Err(kin_urdf::Error::Sidecar { .. })
     ));
+    // a misspelt table is named, not ignored
+    std::fs::write(dir.join("extras.toml"), "[armatures]\nj1 = 0.1\n").expect("write");
+    let err = kin_urdf::sidecar::read_extras(dir.join("extras.toml")).unwrap_err();
+    assert!(err.to_string().contains("armatures"), "{err}");
     std::fs::write(&file, "robot = \"x\"\n[[pair]]\na = 1\n").expect("write");
     assert!(kin_urdf::sidecar::read_allowed_collisions(&file).is_err());
     let _ = std::fs::remove_dir_all(&dir);
