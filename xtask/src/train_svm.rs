@@ -5,8 +5,8 @@
 //! and prints / writes Table 1.
 //!
 //! Labelling is resumable: every finished sample is appended to
-//! `<data-dir>/<robot>-labels-s<seed>.csv` (poses depend only on the seed and the
-//! sample index), and a rerun labels only what is missing.
+//! `<data-dir>/<robot>-labels-s<seed>[-p<passes>].csv` (poses depend only on the seed
+//! and the sample index), and a rerun labels only what is missing.
 
 use anyhow::{Context, Result, bail};
 use clap::Args as ClapArgs;
@@ -70,6 +70,12 @@ pub struct Args {
     /// Collision-free IK solutions tried per pose.
     #[arg(long, default_value_t = 4)]
     pub ik_tries: u32,
+    /// Independent labelling attempts per pose (IK tries + RRT-Connect each); a pose
+    /// is feasible when any attempt reaches it. A found plan proves feasibility, so
+    /// the labeller's only error is a missed plan, and each pass removes some of
+    /// those. Labels of different pass counts go to different files.
+    #[arg(long, default_value_t = 3)]
+    pub label_passes: u32,
     /// Diagnostic: label the first N test poses again with other random choices and
     /// report how often the labels differ (the label noise that bounds accuracy).
     #[arg(long, default_value_t = 0)]
@@ -137,18 +143,29 @@ pub trait Labeller: Sync {
 }
 
 /// The paper's labeller: an IK solution that is free of self-collision, reached from
-/// the home configuration by a collision-free RRT-Connect path within a timeout.
+/// the home configuration by a collision-free RRT-Connect path within a timeout;
+/// repeated with fresh random choices up to `passes` times while it fails.
 pub struct PlanningLabeller {
     ik: IkSolver<RobotModel>,
     checker: ArmChecker,
     home: Vec<f64>,
     limits: Vec<tamp_core::JointLimits>,
     ik_tries: u32,
+    passes: u32,
     timeout: Duration,
 }
 
 impl Labeller for PlanningLabeller {
     fn label(&self, tool_pose: &Pose, rng: &mut Pcg64) -> bool {
+        // The first pass draws exactly what a one-pass labeller draws, so a pose
+        // feasible with one pass is feasible with any number.
+        (0..self.passes.max(1)).any(|_| self.attempt(tool_pose, rng))
+    }
+}
+
+impl PlanningLabeller {
+    /// One attempt: IK (the first try seeded at home), then RRT-Connect from home.
+    fn attempt(&self, tool_pose: &Pose, rng: &mut Pcg64) -> bool {
         use tamp_core::StateValidator;
         let mut goals = Vec::new();
         for t in 0..self.ik_tries {
@@ -282,6 +299,7 @@ fn setup_robot(name: &str, scene: &Scene, args: &Args) -> Result<RobotSetup> {
             home,
             limits,
             ik_tries: args.ik_tries,
+            passes: args.label_passes,
             timeout: Duration::from_millis(args.plan_timeout_ms),
         },
     })
@@ -314,6 +332,17 @@ fn sample_pose(centre: &Vector3<f64>, radius: f64, rng: &mut Pcg64) -> Pose {
         b * (tau * u3).cos(),
     );
     Pose::from_parts(Translation3::from(p), UnitQuaternion::from_quaternion(q))
+}
+
+/// The resumable label file `<dir>/<robot>-<kind>-s<seed>[-p<passes>].csv` (one-pass
+/// labels keep the name they had before passes existed).
+fn labels_file(dir: &Path, robot: &str, kind: &str, args: &Args) -> PathBuf {
+    let passes = if args.label_passes > 1 {
+        format!("-p{}", args.label_passes)
+    } else {
+        String::new()
+    };
+    dir.join(format!("{robot}-{kind}-s{}{passes}.csv", args.seed))
 }
 
 /// A labelled pose as stored in the resumable file.
@@ -578,10 +607,15 @@ fn train_model(
             train_s: Some(train_s),
             notes: format!(
                 "labels: IK ({} collision-free tries, 20 restarts) + RRT-Connect from home, \
-                 {} ms timeout, self-collision only; poses uniform in a ball of 1.1x reach \
+                 {} ms timeout, up to {} passes, self-collision only; poses uniform in a ball of 1.1x reach \
                  about the shoulder, uniform orientation; sampler seed {}; \
                  encodings compared by {}-fold CV on {} samples",
-                args.ik_tries, args.plan_timeout_ms, args.seed, args.folds, n_sub
+                args.ik_tries,
+                args.plan_timeout_ms,
+                args.label_passes,
+                args.seed,
+                args.folds,
+                n_sub
             ),
         },
     };
@@ -686,7 +720,7 @@ pub fn run(args: Args) -> Result<()> {
                 &setup.labeller,
                 stream,
                 0..args.samples as u64,
-                &data_dir.join(format!("{name}-labels-test-s{}.csv", args.seed)),
+                &labels_file(&data_dir, name, "labels-test", &args),
             )?;
             eprintln!(
                 "{name}: {} poses labelled in {:.1} s",
@@ -720,7 +754,7 @@ pub fn run(args: Args) -> Result<()> {
             &setup.labeller,
             args.seed,
             0..total,
-            &data_dir.join(format!("{name}-labels-s{}.csv", args.seed)),
+            &labels_file(&data_dir, name, "labels", &args),
         )?;
         eprintln!(
             "{name}: {} poses labelled ({:.1} % feasible) in {:.1} s (resumed samples included)",
@@ -845,6 +879,7 @@ mod tests {
             folds: 3,
             plan_timeout_ms: 200,
             ik_tries: 4,
+            label_passes: 1,
             relabel_check: 0,
             label_only: false,
         };

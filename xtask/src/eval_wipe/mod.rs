@@ -514,12 +514,17 @@ fn print_table(trials: &[Value], s: &Value) {
         f(&s["removal_pct_mean"]),
         f(&s["removal_pct_max"])
     );
+    if s["trials_ok"].as_u64().unwrap_or(0) > 0 {
+        println!(
+            "force after the ramp: {:.2} .. {:.2} N (RMS error {:.3} N); lowest in contact {:.2} N",
+            f(&s["force_min_n"]),
+            f(&s["force_max_n"]),
+            f(&s["force_rms_error_n"]),
+            f(&s["force_min_contact_n"]),
+        );
+    }
     println!(
-        "force after the ramp: {:.2} .. {:.2} N (RMS error {:.3} N); lowest in contact {:.2} N; collisions {}; planning {:.2} s mean; wall {:.1} s; {} of {} trials complete",
-        f(&s["force_min_n"]),
-        f(&s["force_max_n"]),
-        f(&s["force_rms_error_n"]),
-        f(&s["force_min_contact_n"]),
+        "collisions {}; planning {:.2} s mean; wall {:.1} s; {} of {} trials complete",
         s["collisions"],
         f(&s["plan_s_mean"]),
         f(&s["wall_s"]),
