@@ -306,7 +306,14 @@ struct Node {
     state: TaskState,
     parent: Option<usize>,
     step: Option<PlanStep>,
-    score: u32,
+    /// Progress toward the goal (see [`TaskPlanner::score`]).
+    score: i64,
+    /// Per obstacle, the strips its resting pose blocks (bit `k` for strip `k`; 0 when
+    /// held). Strips past the 64th are never marked: the mask only guides the search,
+    /// the rules stay exact.
+    blocking: Vec<u64>,
+    /// Expansions of this node whose motion plan failed.
+    fails: u32,
 }
 
 /// Per-obstacle and per-strip success counters, for the failure cause.
@@ -363,16 +370,51 @@ impl<'a> TaskPlanner<'a> {
         self.geometry.strip_clear(state, k, self.spec.swept_height)
     }
 
-    fn score(&self, state: &TaskState) -> u32 {
-        let mut s = 0;
-        for (k, w) in state.wiped.iter().enumerate() {
-            if *w {
-                s += 3;
-            } else if self.strip_clear_now(state, k) {
-                s += 1;
+    /// The strips (bit `k` for strip `k`) that obstacle `i` resting at `pose` blocks.
+    fn blocks(&self, i: usize, pose: &Pose) -> u64 {
+        let mut m = 0u64;
+        for k in 0..self.spec.strips.len().min(64) {
+            if !self
+                .geometry
+                .obstacle_clear_of_strip(i, pose, k, self.spec.swept_height)
+            {
+                m |= 1 << k;
             }
         }
-        s
+        m
+    }
+
+    /// The blocking masks of every obstacle in `state` (see [`Node::blocking`]).
+    fn blocking_of(&self, state: &TaskState) -> Vec<u64> {
+        state
+            .obstacles
+            .iter()
+            .enumerate()
+            .map(|(i, o)| match o {
+                ObstacleState::Resting { pose } => self.blocks(i, pose),
+                ObstacleState::Held { .. } => 0,
+            })
+            .collect()
+    }
+
+    /// Progress of a state toward the goal, for the greedy node choice: strips wiped
+    /// count most, then each obstacle still resting on a strip to wipe counts against,
+    /// a strip ready to wipe counts for, and holding an obstacle counts a little
+    /// against (so that taking a blocking obstacle and putting it down off the strips
+    /// each advance, while taking one that blocks nothing does not).
+    fn score(&self, state: &TaskState, blocking: &[u64]) -> i64 {
+        let unwiped = unwiped_mask(state);
+        let blockers = blocking.iter().filter(|m| *m & unwiped != 0).count() as i64;
+        let mut ready = 0i64;
+        for (k, w) in state.wiped.iter().enumerate() {
+            let bit = if k < 64 { 1u64 << k } else { 0 };
+            if !*w && blocking.iter().all(|m| m & bit == 0) && self.strip_clear_now(state, k) {
+                ready += 1;
+            }
+        }
+        let wiped = state.wiped.iter().filter(|w| **w).count() as i64;
+        let held = i64::from(state.held().is_some());
+        100 * wiped - 10 * blockers + 3 * ready - 5 * held
     }
 
     /// Plans the whole job with a free-motion planner per arm (indexed by
@@ -420,11 +462,14 @@ impl<'a> TaskPlanner<'a> {
             place_passed: vec![0; self.spec.obstacles.len()],
             strip_wiped: vec![0; self.spec.strips.len()],
         };
+        let blocking = self.blocking_of(&initial);
         let mut nodes = vec![Node {
-            score: self.score(&initial),
+            score: self.score(&initial, &blocking),
             state: initial.clone(),
             parent: None,
             step: None,
+            blocking,
+            fails: 0,
         }];
         if initial.is_goal() {
             stats.nodes = 1;
@@ -448,12 +493,22 @@ impl<'a> TaskPlanner<'a> {
                 });
             }
             let pick = if uniform01(rng) < self.config.greedy {
-                best[(rng.next_u64() % best.len() as u64) as usize]
+                // among the most advanced nodes, those whose expansions keep failing
+                // are picked less often
+                let mut p = best[(rng.next_u64() % best.len() as u64) as usize];
+                for _ in 0..3 {
+                    if uniform01(rng) * (1.0 + f64::from(nodes[p].fails) / 8.0) < 1.0 {
+                        break;
+                    }
+                    p = best[(rng.next_u64() % best.len() as u64) as usize];
+                }
+                p
             } else {
                 (rng.next_u64() % nodes.len() as u64) as usize
             };
             let parent = nodes[pick].state.clone();
-            let Some(transition) = self.sample_transition(&parent, rng) else {
+            let Some(transition) = self.sample_transition(&parent, &nodes[pick].blocking, rng)
+            else {
                 continue;
             };
             stats.sampled += 1;
@@ -476,6 +531,7 @@ impl<'a> TaskPlanner<'a> {
             kind.time += dt;
             kind.found += u64::from(result.is_some());
             let Some(step) = result else {
+                nodes[pick].fails += 1;
                 continue;
             };
             stats.motion_successes += 1;
@@ -484,13 +540,26 @@ impl<'a> TaskPlanner<'a> {
                 Transition::Wipe { strip, .. } => progress.strip_wiped[*strip] += 1,
                 _ => {}
             }
-            let score = self.score(&step.state);
+            let mut blocking = nodes[pick].blocking.clone();
+            match (
+                &transition,
+                step.state.obstacles.get(transition_obstacle(&transition)),
+            ) {
+                (Transition::Grasp { obstacle, .. }, _) => blocking[*obstacle] = 0,
+                (Transition::Place { obstacle, .. }, Some(ObstacleState::Resting { pose })) => {
+                    blocking[*obstacle] = self.blocks(*obstacle, pose);
+                }
+                _ => {}
+            }
+            let score = self.score(&step.state, &blocking);
             let goal = step.state.is_goal();
             nodes.push(Node {
                 state: step.state.clone(),
                 parent: Some(pick),
                 step: Some(step),
                 score,
+                blocking,
+                fails: 0,
             });
             let id = nodes.len() - 1;
             if score > best_score {
@@ -561,15 +630,30 @@ impl<'a> TaskPlanner<'a> {
             .all(|(a, b)| (a - b).abs() < 1e-9)
     }
 
-    /// Picks a transition applicable at `state` uniformly among the kinds that apply,
-    /// and samples its continuous variables.
-    fn sample_transition(&self, state: &TaskState, rng: &mut dyn Rng) -> Option<Transition> {
-        let mut options: Vec<u8> = Vec::with_capacity(8);
+    /// Picks a transition applicable at `state` and samples its continuous variables.
+    ///
+    /// The kinds that apply are weighted (grasp, place and wipe 1 each, each arm's
+    /// return home [`HOME_WEIGHT`]). A grasp takes, with probability
+    /// [`BLOCKER_BIAS`], one of the obstacles that rest on a strip still to wipe (by
+    /// `blocking`, see [`Node::blocking`]), otherwise any resting one; its mode is drawn
+    /// with weights by where the face points ([`face_weight`]).
+    fn sample_transition(
+        &self,
+        state: &TaskState,
+        blocking: &[u64],
+        rng: &mut dyn Rng,
+    ) -> Option<Transition> {
         const GRASP: u8 = 0;
         const PLACE: u8 = 1;
         const WIPE: u8 = 2;
         const HOME_WIPER: u8 = 3;
         const HOME_GRIPPER: u8 = 4;
+        let mut options: [(u8, f64); 5] = [(0, 0.0); 5];
+        let mut n = 0;
+        let mut push = |k: u8, w: f64| {
+            options[n] = (k, w);
+            n += 1;
+        };
         let held = state.held();
         let resting: Vec<usize> = (0..state.obstacles.len())
             .filter(|i| matches!(state.obstacles[*i], ObstacleState::Resting { .. }))
@@ -579,31 +663,76 @@ impl<'a> TaskPlanner<'a> {
             .filter(|k| !state.wiped[*k])
             .collect();
         match held {
-            Some(_) => options.push(PLACE),
+            Some(_) => push(PLACE, 1.0),
             None => {
                 if !resting.is_empty() {
-                    options.push(GRASP);
+                    push(GRASP, 1.0);
                 }
                 if !self.at_home(state, ArmId::Gripper) {
-                    options.push(HOME_GRIPPER);
+                    push(HOME_GRIPPER, HOME_WEIGHT);
                 }
             }
         }
         if !unwiped.is_empty() {
-            options.push(WIPE);
+            push(WIPE, 1.0);
         }
         if !self.at_home(state, ArmId::Wiper) {
-            options.push(HOME_WIPER);
+            push(HOME_WIPER, HOME_WEIGHT);
         }
+        let options = &options[..n];
         if options.is_empty() {
             return None;
         }
-        let choice = options[(rng.next_u64() % options.len() as u64) as usize];
+        let total: f64 = options.iter().map(|o| o.1).sum();
+        let mut r = uniform01(rng) * total;
+        let mut choice = options[options.len() - 1].0;
+        for (k, w) in options {
+            if r < *w {
+                choice = *k;
+                break;
+            }
+            r -= w;
+        }
         Some(match choice {
             GRASP => {
-                let obstacle = resting[(rng.next_u64() % resting.len() as u64) as usize];
-                let modes = grasp_modes(&self.spec.obstacles[obstacle].size, &self.spec.grasp);
-                let (mode, slide_half) = modes[(rng.next_u64() % modes.len() as u64) as usize];
+                let unwiped_bits = unwiped_mask(state);
+                let blockers: Vec<usize> = resting
+                    .iter()
+                    .copied()
+                    .filter(|i| blocking.get(*i).is_some_and(|m| m & unwiped_bits != 0))
+                    .collect();
+                let pool = if !blockers.is_empty() && uniform01(rng) < BLOCKER_BIAS {
+                    &blockers
+                } else {
+                    &resting
+                };
+                let obstacle = pool[(rng.next_u64() % pool.len() as u64) as usize];
+                let o = &self.spec.obstacles[obstacle];
+                let modes = grasp_modes(&o.size, &self.spec.grasp);
+                let rot = match &state.obstacles[obstacle] {
+                    ObstacleState::Resting { pose } => pose.rotation,
+                    ObstacleState::Held { .. } => o.initial.rotation,
+                };
+                let weights: Vec<f64> = modes
+                    .iter()
+                    .map(|(m, _)| {
+                        let sign = if m.positive { 1.0 } else { -1.0 };
+                        face_weight((rot * Vector3::ith(m.normal_axis, sign)).z)
+                    })
+                    .collect();
+                let total: f64 = weights.iter().sum();
+                let mut pick = (rng.next_u64() % modes.len() as u64) as usize;
+                if total > 0.0 {
+                    let mut r = uniform01(rng) * total;
+                    for (i, w) in weights.iter().enumerate() {
+                        if r < *w {
+                            pick = i;
+                            break;
+                        }
+                        r -= w;
+                    }
+                }
+                let (mode, slide_half) = modes[pick];
                 let max_tilt = self.spec.grasp.max_tilt;
                 Transition::Grasp {
                     obstacle,
@@ -1092,6 +1221,46 @@ impl<'a> TaskPlanner<'a> {
             state = step.state.clone();
         }
         Ok(())
+    }
+}
+
+/// Weight of an arm's return home among the transition kinds (grasp, place and wipe
+/// weigh 1): going home is needed only now and then, and always succeeds.
+const HOME_WEIGHT: f64 = 0.4;
+
+/// Probability that a grasp takes one of the obstacles resting on a strip still to
+/// wipe (when there is one) rather than any resting obstacle.
+const BLOCKER_BIAS: f64 = 0.9;
+
+/// Sampling weight of a grasp mode by the world z of its face's outward normal: the
+/// top face 1, the side faces 0.25, the face the obstacle rests on 0 (the hand would
+/// have to pass through the surface).
+fn face_weight(normal_z: f64) -> f64 {
+    if normal_z > 0.5 {
+        1.0
+    } else if normal_z > -0.5 {
+        0.25
+    } else {
+        0.0
+    }
+}
+
+/// The strips of `state` still to wipe, as a mask (strips past the 64th left out).
+fn unwiped_mask(state: &TaskState) -> u64 {
+    state
+        .wiped
+        .iter()
+        .enumerate()
+        .take(64)
+        .filter(|(_, w)| !**w)
+        .fold(0, |m, (k, _)| m | (1 << k))
+}
+
+/// The obstacle a grasp or place moves (`usize::MAX` for other transitions).
+fn transition_obstacle(t: &Transition) -> usize {
+    match t {
+        Transition::Grasp { obstacle, .. } | Transition::Place { obstacle, .. } => *obstacle,
+        _ => usize::MAX,
     }
 }
 

@@ -45,9 +45,10 @@ impl TaskState {
             wiped: vec![false; spec.strips.len()],
         }
     }
-    /// Whether every strip is wiped.
+    /// Whether this is a goal state: every strip wiped and nothing held (an obstacle
+    /// the gripper took must have been put down again).
     pub fn is_goal(&self) -> bool {
-        self.wiped.iter().all(|w| *w)
+        self.wiped.iter().all(|w| *w) && self.held().is_none()
     }
     /// The obstacle the gripper holds, if any.
     pub fn held(&self) -> Option<usize> {
