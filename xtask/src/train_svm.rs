@@ -28,7 +28,7 @@ use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use svm_train::{Confusion, Dataset, GridSearch, SvcParams, train};
+use svm_train::{Confusion, Dataset, GridPoint, GridSearch, SvcParams, train};
 use tamp_core::planning::uniform01;
 use tamp_core::scene::Scene;
 use tamp_core::{InverseKinematics, Kinematics, MotionPlanner, Pose, Problem, Termination};
@@ -64,6 +64,14 @@ pub struct Args {
     /// Cross-validation folds.
     #[arg(long, default_value_t = 3)]
     pub folds: usize,
+    /// Weights of the azimuth columns tried (on the CV subsample) for the encoding
+    /// that scored best unweighted; the best weight is folded into the scaler.
+    #[arg(long, value_delimiter = ',', default_value = "1,0.5,0.25")]
+    pub azimuth_weights: Vec<f64>,
+    /// Samples (a prefix of the training set) for the fine grid; the final model is
+    /// trained on the whole set.
+    #[arg(long, default_value_t = usize::MAX)]
+    pub fine_subsample: usize,
     /// RRT-Connect timeout per pose (ms).
     #[arg(long, default_value_t = 200)]
     pub plan_timeout_ms: u64,
@@ -494,8 +502,10 @@ struct Table {
     robots: Vec<TableRow>,
 }
 
-/// Encoding comparison and grid search on a subsample, fine grid on the whole set,
-/// final training. Returns the model file (without test figures) and the training time.
+/// Encoding comparison and grid search on a subsample, then the weight of the best
+/// encoding's azimuth columns on the same subsample, fine grid on (a prefix of) the
+/// whole set, final training on all of it. Returns the model file (without test
+/// figures) and the training time.
 fn train_model(
     robot: &str,
     map: &FeatureMap,
@@ -513,15 +523,23 @@ fn train_model(
         refine_step: 1.0,
         seed: args.seed,
     };
-    let mut scores = Vec::new();
-    for enc in Encoding::ALL {
-        let t0 = Instant::now();
-        let mut x = sub.encode(enc);
-        let scaler = Scaler::fit(&x, enc.dim())?;
+    // Scaled (and azimuth-weighted) design matrix of a data set.
+    let design = |set: &Dataset, enc: Encoding, w: f64| -> Result<(Vec<f64>, Scaler)> {
+        let mut x = set.encode(enc);
+        let mut weights = vec![1.0; enc.dim()];
+        for &k in enc.azimuth_columns() {
+            weights[k] = w;
+        }
+        let scaler = Scaler::fit(&x, enc.dim())?.weighted(&weights)?;
         x.chunks_mut(enc.dim()).for_each(|r| scaler.apply(r));
+        Ok((x, scaler))
+    };
+    let search = |enc: Encoding, w: f64| -> Result<(Encoding, f64, GridPoint)> {
+        let t0 = Instant::now();
+        let (x, _) = design(&sub, enc, w)?;
         let r = coarse.run(&x, enc.dim(), &sub.labels, &base)?;
         eprintln!(
-            "{robot}: encoding {:<16} cv accuracy {:.4} at C = 2^{}, gamma = 2^{} ({} points, {:.1} s)",
+            "{robot}: encoding {:<16} azimuth weight {w:<4} cv accuracy {:.4} at C = 2^{}, gamma = 2^{} ({} points, {:.1} s)",
             enc.name(),
             r.best.cv_accuracy,
             r.best.log2_c,
@@ -529,22 +547,36 @@ fn train_model(
             r.evaluated.len(),
             t0.elapsed().as_secs_f64()
         );
-        scores.push((enc, r.best));
+        Ok((enc, w, r.best))
+    };
+    let mut scores = Vec::new();
+    for enc in Encoding::ALL {
+        scores.push(search(enc, 1.0)?);
     }
-    let (enc, best) = scores
-        .iter()
-        .copied()
-        .reduce(|a, b| {
-            if b.1.cv_accuracy > a.1.cv_accuracy {
-                b
-            } else {
-                a
+    let pick = |scores: &[(Encoding, f64, GridPoint)]| {
+        scores
+            .iter()
+            .copied()
+            .reduce(|a, b| {
+                if b.2.cv_accuracy > a.2.cv_accuracy {
+                    b
+                } else {
+                    a
+                }
+            })
+            .context("no encoding")
+    };
+    let (enc, _, _) = pick(&scores)?;
+    if !enc.azimuth_columns().is_empty() {
+        for &w in &args.azimuth_weights {
+            if w != 1.0 {
+                scores.push(search(enc, w)?);
             }
-        })
-        .context("no encoding")?;
-    let mut x = train_set.encode(enc);
-    let scaler = Scaler::fit(&x, enc.dim())?;
-    x.chunks_mut(enc.dim()).for_each(|r| scaler.apply(r));
+        }
+    }
+    let (enc, weight, best) = pick(&scores)?;
+    let (x, scaler) = design(train_set, enc, weight)?;
+    let n_fine = args.fine_subsample.min(train_set.len());
     let t0 = Instant::now();
     let fine = GridSearch {
         log2_c: vec![best.log2_c],
@@ -554,10 +586,14 @@ fn train_model(
         refine_step: 0.5,
         seed: args.seed,
     }
-    .run(&x, enc.dim(), &train_set.labels, &base)?;
+    .run(
+        &x[..n_fine * enc.dim()],
+        enc.dim(),
+        &train_set.labels[..n_fine],
+        &base,
+    )?;
     eprintln!(
-        "{robot}: fine grid on {} samples: cv accuracy {:.4} at C = 2^{}, gamma = 2^{} ({:.1} s)",
-        train_set.len(),
+        "{robot}: fine grid on {n_fine} samples: cv accuracy {:.4} at C = 2^{}, gamma = 2^{} ({:.1} s)",
         fine.best.cv_accuracy,
         fine.best.log2_c,
         fine.best.log2_gamma,
@@ -597,11 +633,12 @@ fn train_model(
             test: None,
             encoding_scores: scores
                 .iter()
-                .map(|(e, b)| EncodingScore {
+                .map(|(e, w, b)| EncodingScore {
                     encoding: *e,
                     cv_accuracy: b.cv_accuracy,
                     c: b.c(),
                     gamma: b.gamma(),
+                    azimuth_weight: *w,
                 })
                 .collect(),
             train_s: Some(train_s),
@@ -609,13 +646,16 @@ fn train_model(
                 "labels: IK ({} collision-free tries, 20 restarts) + RRT-Connect from home, \
                  {} ms timeout, up to {} passes, self-collision only; poses uniform in a ball of 1.1x reach \
                  about the shoulder, uniform orientation; sampler seed {}; \
-                 encodings compared by {}-fold CV on {} samples",
+                 encodings and azimuth weights compared by {}-fold CV on {} samples, \
+                 azimuth weight {} (folded into the scaler), fine grid on {} samples",
                 args.ik_tries,
                 args.plan_timeout_ms,
                 args.label_passes,
                 args.seed,
                 args.folds,
-                n_sub
+                n_sub,
+                weight,
+                n_fine
             ),
         },
     };
@@ -877,6 +917,8 @@ mod tests {
             test_only: false,
             cv_subsample: 0,
             folds: 3,
+            azimuth_weights: vec![1.0],
+            fine_subsample: usize::MAX,
             plan_timeout_ms: 200,
             ik_tries: 4,
             label_passes: 1,

@@ -117,6 +117,25 @@ impl Encoding {
         Self::ALL.into_iter().find(|e| e.name() == name)
     }
 
+    /// The columns that carry the azimuth `theta` of the last joint about the first
+    /// axis (empty for [`Encoding::Cartesian`], where it is spread over `x` and `y`).
+    /// An arm turns freely about its first axis, so `theta` matters only near the
+    /// first joint's limits; giving these columns a smaller weight in the scaler
+    /// (see [`crate::Scaler::weighted`]) lets the RBF kernel look along the others.
+    ///
+    /// ```
+    /// use feasibility_svm::Encoding;
+    /// assert_eq!(Encoding::AxisVector.azimuth_columns(), &[1, 2]);
+    /// assert_eq!(Encoding::AxisVector.column_names()[1], "sin_theta");
+    /// ```
+    pub fn azimuth_columns(self) -> &'static [usize] {
+        match self {
+            Encoding::Raw => &[1],
+            Encoding::SinCos | Encoding::RelativeSinCos | Encoding::AxisVector => &[1, 2],
+            Encoding::Cartesian => &[],
+        }
+    }
+
     /// Names of the produced columns (CSV headers).
     pub fn column_names(self) -> &'static [&'static str] {
         match self {

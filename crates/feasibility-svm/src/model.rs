@@ -46,6 +46,14 @@ pub struct EncodingScore {
     pub c: f64,
     /// The gamma of that best point.
     pub gamma: f64,
+    /// Weight of the encoding's azimuth columns ([`Encoding::azimuth_columns`]) in
+    /// the scaler; 1 (no weighting) in files written before weights were tried.
+    #[serde(default = "one")]
+    pub azimuth_weight: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// How the model was trained and what it reached.

@@ -80,6 +80,34 @@ impl Scaler {
         Self::new(mean, scale)
     }
 
+    /// This scaler with column `k` multiplied by `weights[k]` after standardising
+    /// (its scale divided by the weight): a per-column kernel width for an RBF
+    /// kernel, stored in the ordinary scaler fields so model files keep their form.
+    /// Every weight must be finite and positive, one per column.
+    ///
+    /// ```
+    /// use feasibility_svm::Scaler;
+    /// let s = Scaler::new(vec![1.0, 0.0], vec![2.0, 1.0])?.weighted(&[0.5, 1.0])?;
+    /// let mut x = [5.0, 3.0];
+    /// s.apply(&mut x);
+    /// assert_eq!(x, [1.0, 3.0]); // (5 - 1) / 2 * 0.5
+    /// # Ok::<(), feasibility_svm::Error>(())
+    /// ```
+    pub fn weighted(&self, weights: &[f64]) -> Result<Self> {
+        if weights.len() != self.dim() {
+            return Err(Error::DimensionMismatch {
+                what: "column weights",
+                expected: self.dim(),
+                got: weights.len(),
+            });
+        }
+        for &w in weights {
+            check_finite("column weight", w, true)?;
+        }
+        let scale = self.scale.iter().zip(weights).map(|(s, w)| s / w).collect();
+        Self::new(self.mean.clone(), scale)
+    }
+
     /// Number of columns.
     pub fn dim(&self) -> usize {
         self.mean.len()
@@ -410,6 +438,14 @@ mod tests {
         assert!((r[0] - 2.0 / (8.0f64 / 3.0).sqrt()).abs() < 1e-12);
         assert_eq!(r[1], 0.0);
         assert!(Scaler::new(vec![0.0], vec![0.0]).is_err());
+        let w = s.weighted(&[0.25, 2.0]).unwrap();
+        let mut r = [5.0, 12.0];
+        w.apply(&mut r);
+        assert!((r[0] - 0.25 * 2.0 / (8.0f64 / 3.0).sqrt()).abs() < 1e-12);
+        assert!((r[1] - 4.0).abs() < 1e-12);
+        assert!(s.weighted(&[1.0]).is_err());
+        assert!(s.weighted(&[1.0, 0.0]).is_err());
+        assert!(s.weighted(&[1.0, f64::NAN]).is_err());
         assert!(Scaler::fit(&x, 4).is_err());
     }
 
