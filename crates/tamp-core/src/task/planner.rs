@@ -1281,3 +1281,176 @@ fn dist(a: &[f64], b: &[f64]) -> f64 {
         .sum::<f64>()
         .sqrt()
 }
+
+#[cfg(test)]
+mod tests {
+    //! The search's guidance on the closed-form double world: goal states hold
+    //! nothing, obstacles off the strips are left alone, grasp modes by face.
+    use super::*;
+    use crate::task::TrapezoidTimer;
+    use crate::testing::task_double::{
+        DoubleStripPlanner, DoubleWorld, FreeFlyer, StraightLinePlanner, double_spec,
+    };
+    use rand::SeedableRng;
+
+    fn plan(spec: &TaskSpec, config: TaskPlannerConfig, seed: u64) -> Result<TaskPlan, TaskError> {
+        let world = DoubleWorld::new(spec.clone());
+        let flyer = FreeFlyer::default();
+        let arm = ArmModels {
+            kinematics: &flyer,
+            ik: &flyer,
+            tool_link: 1,
+            predictor: None,
+        };
+        let strip = DoubleStripPlanner {
+            base: spec.arms[ArmId::Wiper.index()].base,
+        };
+        let planner = TaskPlanner::new(spec, [arm, arm], &world, &strip, &TrapezoidTimer, config);
+        let mut wiper = StraightLinePlanner {
+            limits: flyer.joint_limits().to_vec(),
+        };
+        let mut gripper = wiper.clone();
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        let r = planner.plan(&mut [&mut wiper, &mut gripper], &mut rng);
+        if let Ok(p) = &r {
+            assert_eq!(planner.validate_plan(p), Ok(()));
+        }
+        r
+    }
+
+    fn final_state(p: &TaskPlan) -> &TaskState {
+        p.steps.last().map_or(&p.initial, |s| &s.state)
+    }
+
+    #[test]
+    fn a_state_holding_an_obstacle_is_no_goal() {
+        let spec = double_spec(&[("A1", [0.05, 0.05, 0.05], 0.0, 0.0)]);
+        let mut s = TaskState::initial(&spec);
+        s.wiped.iter_mut().for_each(|w| *w = true);
+        assert!(s.is_goal());
+        s.obstacles[0] = ObstacleState::Held {
+            grasp: Pose::identity(),
+            params: GraspParams {
+                mode: grasp_modes(&spec.obstacles[0].size, &spec.grasp)[0].0,
+                tilt: 0.0,
+                slide: 0.0,
+            },
+        };
+        assert!(!s.is_goal());
+    }
+
+    #[test]
+    fn plans_end_with_every_obstacle_put_down() {
+        // the job of the `task_double` example, whose seed 1 used to end holding A2
+        let spec = double_spec(&[
+            ("A1", [0.05, 0.05, 0.05], 0.0, 0.05),
+            ("A2", [0.05, 0.05, 0.05], -0.1, -0.12),
+        ]);
+        for seed in 0..20 {
+            for rules in [RuleSwitches::ALL, RuleSwitches::NONE] {
+                let cfg = TaskPlannerConfig {
+                    rules,
+                    ..Default::default()
+                };
+                let p = plan(&spec, cfg, seed).expect("a plan");
+                let last = final_state(&p);
+                assert!(last.wiped.iter().all(|w| *w));
+                assert_eq!(last.held(), None, "seed {seed}: the plan ends holding");
+                let mut held = None;
+                for step in &p.steps {
+                    match step.transition {
+                        Transition::Grasp { obstacle, .. } => held = Some(obstacle),
+                        Transition::Place { obstacle, .. } => {
+                            assert_eq!(held.take(), Some(obstacle));
+                        }
+                        _ => {}
+                    }
+                }
+                assert_eq!(held, None, "seed {seed}: a grasp without its place");
+            }
+        }
+    }
+
+    #[test]
+    fn obstacles_off_the_strips_stay_where_they_are() {
+        // two cubes block strips, four rest beside the region: only the two move
+        let spec = double_spec(&[
+            ("A1", [0.05, 0.05, 0.05], 0.0, 0.1),
+            ("A2", [0.05, 0.05, 0.05], -0.1, -0.15),
+            ("F1", [0.05, 0.05, 0.05], 0.3, 0.3),
+            ("F2", [0.05, 0.05, 0.05], 0.3, -0.3),
+            ("F3", [0.05, 0.05, 0.05], -0.3, 0.3),
+            ("F4", [0.05, 0.05, 0.05], -0.3, -0.3),
+        ]);
+        let mut needless = 0;
+        let mut plans = 0;
+        for seed in 0..10 {
+            let p = plan(&spec, TaskPlannerConfig::default(), seed).expect("a plan");
+            plans += p.stats.motion_plans;
+            let moved: Vec<usize> = p
+                .steps
+                .iter()
+                .filter_map(|s| match s.transition {
+                    Transition::Grasp { obstacle, .. } => Some(obstacle),
+                    _ => None,
+                })
+                .collect();
+            assert!(moved.contains(&0) && moved.contains(&1), "{moved:?}");
+            needless += moved.iter().filter(|o| **o >= 2).count();
+        }
+        eprintln!("{needless} needless moves, {plans} motion plans in 10 jobs");
+        assert!(needless <= 4, "{needless} needless moves in 10 jobs");
+        assert!(plans <= 10 * 40, "{plans} motion plans in 10 jobs");
+    }
+
+    #[test]
+    fn grasp_modes_follow_the_face_directions() {
+        assert_eq!(face_weight(1.0), 1.0);
+        assert_eq!(face_weight(0.0), 0.25);
+        assert_eq!(face_weight(-1.0), 0.0);
+        // sampled grasps never take the face the obstacle rests on
+        let spec = double_spec(&[("A1", [0.05, 0.05, 0.05], 0.0, 0.0)]);
+        let world = DoubleWorld::new(spec.clone());
+        let flyer = FreeFlyer::default();
+        let arm = ArmModels {
+            kinematics: &flyer,
+            ik: &flyer,
+            tool_link: 1,
+            predictor: None,
+        };
+        let strip = DoubleStripPlanner::default();
+        let planner = TaskPlanner::new(
+            &spec,
+            [arm, arm],
+            &world,
+            &strip,
+            &TrapezoidTimer,
+            TaskPlannerConfig::default(),
+        );
+        let state = TaskState::initial(&spec);
+        let blocking = planner.blocking_of(&state);
+        assert_eq!(
+            blocking,
+            vec![0b010],
+            "the cube at the centre blocks strip 1"
+        );
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        let (mut top, mut side) = (0, 0);
+        for _ in 0..2000 {
+            if let Some(Transition::Grasp { params, .. }) =
+                planner.sample_transition(&state, &blocking, &mut rng)
+            {
+                let m = params.mode;
+                assert!(m.normal_axis != 2 || m.positive, "bottom face sampled");
+                if m.normal_axis == 2 {
+                    top += 1;
+                } else {
+                    side += 1;
+                }
+            }
+        }
+        // 4 top modes at weight 1 against 16 side modes at 0.25: even odds
+        let f = f64::from(top) / f64::from(top + side);
+        assert!((f - 0.5).abs() < 0.06, "top share {f}");
+    }
+}
