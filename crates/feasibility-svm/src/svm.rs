@@ -346,9 +346,31 @@ impl FastRbf {
     /// Decision value of an *unscaled* encoded input `x` (length `dim`). Kernel
     /// terms and short sums in f32, the total in f64.
     ///
+    /// The lane loops are compiled twice: for the baseline target and for the
+    /// widest vector instructions the CPU reports at run time (AVX2 on x86-64,
+    /// chosen once by [`pulp::Arch`]); both do the same operations in the same
+    /// order, so they give the same result.
+    ///
     /// # Panics
     /// When `x` is shorter than `dim`.
     pub fn decision(&self, x: &[f64]) -> f64 {
+        static ARCH: std::sync::LazyLock<pulp::Arch> = std::sync::LazyLock::new(pulp::Arch::new);
+        ARCH.dispatch(Decide { rbf: self, x })
+    }
+
+    /// [`FastRbf::decision`] on the baseline target only (no run-time choice of
+    /// vector instructions): for comparing the two.
+    ///
+    /// # Panics
+    /// When `x` is shorter than `dim`.
+    pub fn decision_baseline(&self, x: &[f64]) -> f64 {
+        self.decision_lanes(x)
+    }
+
+    /// The body of [`FastRbf::decision`], inlined into whichever target it is
+    /// compiled for.
+    #[inline(always)]
+    fn decision_lanes(&self, x: &[f64]) -> f64 {
         let dim = self.dim;
         let mut z2 = [0.0f32; crate::MAX_ENCODED_DIM];
         let mut zz = 0.0f32;
@@ -390,6 +412,23 @@ impl FastRbf {
             total += acc.iter().map(|v| f64::from(*v)).sum::<f64>();
         }
         total + self.bias
+    }
+}
+
+/// [`FastRbf::decision`] as a [`pulp::WithSimd`] operation: a plain struct with an
+/// always-inlined body, so that the whole lane loop is compiled inside pulp's
+/// target-feature functions (a closure would stay a call to baseline code).
+struct Decide<'a> {
+    rbf: &'a FastRbf,
+    x: &'a [f64],
+}
+
+impl pulp::WithSimd for Decide<'_> {
+    type Output = f64;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> f64 {
+        self.rbf.decision_lanes(self.x)
     }
 }
 
@@ -473,6 +512,13 @@ mod tests {
             assert!(
                 (got - want).abs() < 1e-5 * (1.0 + want.abs()),
                 "{got} vs {want}"
+            );
+            // The run-time-dispatched vector code and the baseline agree closely
+            // (they may differ only where the compiler fuses a multiply-add).
+            let base = fast.decision_baseline(&x);
+            assert!(
+                (got - base).abs() < 1e-6 * (1.0 + want.abs()),
+                "{got} vs {base}"
             );
         }
     }
