@@ -49,6 +49,9 @@ pub struct Args {
     /// Print one line per job.
     #[arg(long)]
     pub verbose: bool,
+    /// Iteration cap of one free motion plan (the planner's default when not given).
+    #[arg(long)]
+    pub motion_iterations: Option<u64>,
 }
 
 /// One row of the table.
@@ -150,14 +153,16 @@ pub fn run(args: Args) -> Result<()> {
                     .with_context(|| format!("placing {n} obstacles"))?;
                 let spec = TaskSpec::from_scene(&bed.scene, obstacles)?;
                 let geometry = bed.geometry(&spec)?;
+                let defaults = TaskPlannerConfig::default();
                 let config = TaskPlannerConfig {
                     timeout: Duration::from_secs_f64(args.timeout),
+                    motion_iterations: args.motion_iterations.unwrap_or(defaults.motion_iterations),
                     rules: if prediction {
                         RuleSwitches::ALL
                     } else {
                         RuleSwitches::NONE
                     },
-                    ..Default::default()
+                    ..defaults
                 };
                 let planner = TaskPlanner::new(
                     &spec,

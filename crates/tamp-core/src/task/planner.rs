@@ -68,7 +68,10 @@ impl RuleSwitches {
 pub struct TaskPlannerConfig {
     /// Whole-job timeout.
     pub timeout: Duration,
-    /// Iteration cap of one free motion plan.
+    /// Iteration cap of one free motion plan (250: the motions the search needs are
+    /// found in far fewer, and a transition that needs more is better retried with
+    /// other variables than planned for long; on the test bed a failing plan at 1500
+    /// iterations cost up to 1 s).
     pub motion_iterations: u64,
     /// Wall-clock safety net of one free motion plan (paper: 1 s).
     pub motion_timeout: Duration,
@@ -95,7 +98,7 @@ impl Default for TaskPlannerConfig {
     fn default() -> Self {
         Self {
             timeout: Duration::from_secs(10),
-            motion_iterations: 1500,
+            motion_iterations: 250,
             motion_timeout: Duration::from_secs(5),
             strip_timeout: Duration::from_millis(200),
             strip_iterations: 2000,
@@ -370,9 +373,13 @@ impl<'a> TaskPlanner<'a> {
         self.geometry.strip_clear(state, k, self.spec.swept_height)
     }
 
-    /// The strips (bit `k` for strip `k`) that obstacle `i` resting at `pose` blocks.
+    /// The strips (bit `k` for strip `k`) that obstacle `i` resting at `pose` blocks;
+    /// none when the swept-box rule is off.
     fn blocks(&self, i: usize, pose: &Pose) -> u64 {
         let mut m = 0u64;
+        if !self.config.rules.swept_box {
+            return m;
+        }
         for k in 0..self.spec.strips.len().min(64) {
             if !self
                 .geometry
@@ -384,8 +391,12 @@ impl<'a> TaskPlanner<'a> {
         m
     }
 
-    /// The blocking masks of every obstacle in `state` (see [`Node::blocking`]).
+    /// The blocking masks of every obstacle in `state` (see [`Node::blocking`]); all
+    /// zero when the swept-box rule is off, whose query they are.
     fn blocking_of(&self, state: &TaskState) -> Vec<u64> {
+        if !self.config.rules.swept_box {
+            return vec![0; state.obstacles.len()];
+        }
         state
             .obstacles
             .iter()
@@ -402,13 +413,22 @@ impl<'a> TaskPlanner<'a> {
     /// a strip ready to wipe counts for, and holding an obstacle counts a little
     /// against (so that taking a blocking obstacle and putting it down off the strips
     /// each advance, while taking one that blocks nothing does not).
+    ///
+    /// Which obstacles block which strips, and which strips are ready, are the
+    /// swept-box rule's queries: with that rule off the score counts only the strips
+    /// wiped and the held obstacle, and the search learns what blocks a strip only from
+    /// failed motion plans (the paper's planner without prediction).
     fn score(&self, state: &TaskState, blocking: &[u64]) -> i64 {
         let unwiped = unwiped_mask(state);
         let blockers = blocking.iter().filter(|m| *m & unwiped != 0).count() as i64;
         let mut ready = 0i64;
         for (k, w) in state.wiped.iter().enumerate() {
             let bit = if k < 64 { 1u64 << k } else { 0 };
-            if !*w && blocking.iter().all(|m| m & bit == 0) && self.strip_clear_now(state, k) {
+            if !*w
+                && self.config.rules.swept_box
+                && blocking.iter().all(|m| m & bit == 0)
+                && self.strip_clear_now(state, k)
+            {
                 ready += 1;
             }
         }
