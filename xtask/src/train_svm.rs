@@ -68,6 +68,11 @@ pub struct Args {
     /// that scored best unweighted; the best weight is folded into the scaler.
     #[arg(long, value_delimiter = ',', default_value = "1,0.5,0.25")]
     pub azimuth_weights: Vec<f64>,
+    /// Largest log2 C of the coarse grid (refinement may go one step beyond). Very
+    /// large C with a wide kernel gives huge, cancelling coefficients: thousands of
+    /// bounded support vectors, and sums the f32 fast path cannot follow exactly.
+    #[arg(long, default_value_t = 10.0)]
+    pub max_log2_c: f64,
     /// Samples (a prefix of the training set) for the fine grid; the final model is
     /// trained on the whole set.
     #[arg(long, default_value_t = usize::MAX)]
@@ -167,8 +172,13 @@ impl Labeller for PlanningLabeller {
     fn label(&self, tool_pose: &Pose, rng: &mut Pcg64) -> bool {
         // The first pass draws exactly what a one-pass labeller draws, so a pose
         // feasible with one pass is feasible with any number.
-        (0..self.passes.max(1)).any(|_| self.attempt(tool_pose, rng))
+        any_pass(self.passes, || self.attempt(tool_pose, rng))
     }
+}
+
+/// Runs `attempt` until it succeeds, at most `passes` times (at least once).
+fn any_pass(passes: u32, mut attempt: impl FnMut() -> bool) -> bool {
+    (0..passes.max(1)).any(|_| attempt())
 }
 
 impl PlanningLabeller {
@@ -516,7 +526,10 @@ fn train_model(
     let n_sub = args.cv_subsample.min(train_set.len());
     let sub = train_set.subset(&(0..n_sub).collect::<Vec<_>>());
     let coarse = GridSearch {
-        log2_c: vec![1.0, 3.0, 5.0, 7.0, 9.0, 11.0],
+        log2_c: [1.0, 3.0, 5.0, 7.0, 9.0, 11.0]
+            .into_iter()
+            .filter(|&c| c <= args.max_log2_c)
+            .collect(),
         log2_gamma: vec![-6.0, -4.0, -2.0, 0.0, 2.0],
         folds: args.folds,
         refine_rounds: 1,
@@ -919,6 +932,7 @@ mod tests {
             folds: 3,
             azimuth_weights: vec![1.0],
             fine_subsample: usize::MAX,
+            max_log2_c: 10.0,
             plan_timeout_ms: 200,
             ik_tries: 4,
             label_passes: 1,
@@ -953,6 +967,44 @@ mod tests {
             );
         }
         Ok(())
+    }
+
+    #[test]
+    fn passes_stop_at_the_first_success_and_name_their_files() {
+        for (passes, succeed_at, want, calls) in [
+            (3, 2, true, 2),
+            (3, 9, false, 3),
+            (0, 1, true, 1),
+            (0, 2, false, 1),
+        ] {
+            let mut n = 0;
+            let got = any_pass(passes, || {
+                n += 1;
+                n == succeed_at
+            });
+            assert_eq!(
+                (got, n),
+                (want, calls),
+                "passes {passes}, success at {succeed_at}"
+            );
+        }
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            args: Args,
+        }
+        let mut args = <Cli as clap::Parser>::parse_from(["train-svm", "--seed", "4"]).args;
+        assert_eq!(args.label_passes, 3);
+        let dir = Path::new("d");
+        assert_eq!(
+            labels_file(dir, "panda", "labels", &args),
+            dir.join("panda-labels-s4-p3.csv")
+        );
+        args.label_passes = 1;
+        assert_eq!(
+            labels_file(dir, "panda", "labels", &args),
+            dir.join("panda-labels-s4.csv")
+        );
     }
 
     #[test]

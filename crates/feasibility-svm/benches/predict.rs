@@ -1,4 +1,5 @@
-//! Per-query prediction time of the fast f32 path and the f64 reference path, for
+//! Per-query prediction time of the fast f32 path (dispatched to the CPU's vector
+//! unit, and on the baseline target) and the f64 reference path, for
 //! models of 1,000 to 4,000 support vectors in the 7-column sin/cos encoding, and of
 //! the committed models (`assets/models/*-reach.json`) from tool pose to answer.
 
@@ -35,6 +36,16 @@ fn bench(c: &mut Criterion) {
                 black_box(fast.decision(black_box(&queries[i])))
             })
         });
+        g.bench_with_input(
+            BenchmarkId::new("fast_f32_baseline", n_sv),
+            &n_sv,
+            |b, _| {
+                b.iter(|| {
+                    i = (i + 1) % queries.len();
+                    black_box(fast.decision_baseline(black_box(&queries[i])))
+                })
+            },
+        );
         g.bench_with_input(BenchmarkId::new("reference_f64", n_sv), &n_sv, |b, _| {
             b.iter(|| {
                 i = (i + 1) % queries.len();
