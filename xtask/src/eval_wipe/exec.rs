@@ -259,6 +259,8 @@ pub struct Executor<'a> {
     map: PowderMap,
     /// Moving arm's checks for the current segment.
     checker: Vec<ArmChecker>,
+    /// The arm they check.
+    checker_arm: Option<ArmId>,
     /// The gripper arm's true collision model less its hand and fingers.
     gripper_no_hand: Arc<geom_gjk::RobotCollider>,
     /// The arms' collision models without margins.
@@ -505,6 +507,7 @@ impl<'a> Executor<'a> {
             truth,
             map,
             checker: Vec::new(),
+            checker_arm: None,
             gripper_no_hand: bed
                 .true_collider_without(ArmId::Gripper, &bed.arm(ArmId::Gripper).touch_links)?,
             colliders: bed.true_colliders()?,
@@ -598,6 +601,7 @@ impl<'a> Executor<'a> {
     fn begin_segment(&mut self, arm: ArmId, kind: &str, contact: Option<usize>) -> Result<()> {
         self.segment = kind.to_string();
         self.checker = self.checker_for(arm, contact)?;
+        self.checker_arm = Some(arm);
         let idle = arm.other();
         let c = self.checker_in(idle, None, false)?;
         let q = self.arms[idle.index()].bed.plant.q().to_vec();
@@ -776,6 +780,12 @@ impl<'a> Executor<'a> {
             let poses = g.world_link_poses()?;
             self.obstacles.update(poses)?;
         }
+        if self.checker_arm != Some(arm) {
+            bail!(
+                "internal: the {} moves under the other arm's collision check",
+                arm.name()
+            );
+        }
         let qa = self.arms[arm.index()].bed.plant.q().to_vec();
         let mut hit = None;
         for c in &self.checker {
@@ -831,6 +841,9 @@ impl<'a> Executor<'a> {
 
     /// Holds `arm` still at its last reference for `secs`.
     fn dwell(&mut self, arm: ArmId, secs: f64) -> Result<()> {
+        if self.checker_arm != Some(arm) {
+            self.begin_segment(arm, "Dwell", None)?;
+        }
         let q = self.arms[arm.index()].hold.clone();
         let z = vec![0.0; q.len()];
         for _ in 0..(secs / DT).round() as usize {
@@ -853,6 +866,7 @@ impl<'a> Executor<'a> {
             SegmentKind::Reach { obstacle } | SegmentKind::Release { obstacle } => Some(obstacle),
             _ => None,
         };
+        check_dof(seg, self.arms[arm.index()].hold.len())?;
         self.begin_segment(arm, &format!("{:?}", seg.kind), contact)?;
         let start = self.arms[arm.index()].hold.clone();
         if let Some(q0) = seg.path.first()
@@ -1005,6 +1019,16 @@ impl<'a> Executor<'a> {
         retreat: &Segment,
     ) -> Result<()> {
         let arm = ArmId::Wiper;
+        for s in [approach, wipe, retreat] {
+            if s.arm != arm {
+                bail!(
+                    "strip {strip}: a {:?} segment of the {}",
+                    s.kind,
+                    s.arm.name()
+                );
+            }
+            check_dof(s, self.arms[arm.index()].hold.len())?;
+        }
         let w = &self.arms[arm.index()];
         let model = Arc::clone(&w.model);
         let tool = self.bed.arm(arm).tool_link;
@@ -1226,6 +1250,19 @@ impl<'a> Executor<'a> {
         self.out.strips.push(log);
         Ok(())
     }
+}
+
+/// Fails unless every waypoint of `seg` has `dof` values.
+fn check_dof(seg: &Segment, dof: usize) -> Result<()> {
+    if let Some(q) = seg.path.iter().find(|q| q.len() != dof) {
+        bail!(
+            "a {:?} segment of the {} has a waypoint of {} values, the arm has {dof} joints",
+            seg.kind,
+            seg.arm.name(),
+            q.len()
+        );
+    }
+    Ok(())
 }
 
 fn seg_arm(segs: &[Segment]) -> Result<ArmId> {

@@ -259,6 +259,9 @@ pub fn run(mut args: Args) -> Result<()> {
             }
             Err(e) => {
                 say(&bars, format!("trial {trial}: execution failed: {e:#}"))?;
+                if std::env::var_os("EVAL_WIPE_DEBUG").is_some() {
+                    eprintln!("{e:?}");
+                }
                 trials.push(json!({"trial": trial, "seed": trial_seed, "status": "execution failed", "error": format!("{e:#}"), "plan_s": plan_s}));
                 results.push(None);
             }
