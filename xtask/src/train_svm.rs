@@ -64,6 +64,10 @@ pub struct Args {
     /// Cross-validation folds.
     #[arg(long, default_value_t = 3)]
     pub folds: usize,
+    /// Encodings compared by cross-validation on the subsample (all by default).
+    #[arg(long, value_delimiter = ',', value_parser = parse_encoding,
+          default_value = "raw,sin_cos,relative_sin_cos,axis_vector,cartesian")]
+    pub encodings: Vec<Encoding>,
     /// Weights of the azimuth columns tried (on the CV subsample) for the encoding
     /// that scored best unweighted; the best weight is folded into the scaler.
     #[arg(long, value_delimiter = ',', default_value = "1,0.5,0.25")]
@@ -97,6 +101,13 @@ pub struct Args {
     /// training.
     #[arg(long)]
     pub label_only: bool,
+}
+
+fn parse_encoding(s: &str) -> Result<Encoding, String> {
+    Encoding::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = Encoding::ALL.iter().map(|e| e.name()).collect();
+        format!("unknown encoding `{s}` (one of {})", names.join(", "))
+    })
 }
 
 // ---------------------------------------------------------------------------
@@ -563,7 +574,7 @@ fn train_model(
         Ok((enc, w, r.best))
     };
     let mut scores = Vec::new();
-    for enc in Encoding::ALL {
+    for &enc in &args.encodings {
         scores.push(search(enc, 1.0)?);
     }
     let pick = |scores: &[(Encoding, f64, GridPoint)]| {
@@ -933,6 +944,7 @@ mod tests {
             azimuth_weights: vec![1.0],
             fine_subsample: usize::MAX,
             max_log2_c: 10.0,
+            encodings: Encoding::ALL.to_vec(),
             plan_timeout_ms: 200,
             ik_tries: 4,
             label_passes: 1,

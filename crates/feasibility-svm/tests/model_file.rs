@@ -58,6 +58,25 @@ fn round_trip_and_version_checks() {
 }
 
 #[test]
+fn files_without_azimuth_weights_still_read() {
+    let mut m = toy();
+    m.training.encoding_scores = vec![EncodingScore {
+        encoding: Encoding::SinCos,
+        cv_accuracy: 0.9,
+        c: 2.0,
+        gamma: 0.5,
+        azimuth_weight: 0.25,
+    }];
+    let text = m.to_json().unwrap();
+    assert_eq!(ModelFile::from_json(&text).unwrap(), m);
+    // A file written before the weight existed: the field is absent, read as 1.
+    let old = text.replace("\"azimuth_weight\": 0.25", "\"azimuth_weight_gone\": 0");
+    assert_ne!(old, text);
+    let read = ModelFile::from_json(&old).unwrap();
+    assert_eq!(read.training.encoding_scores[0].azimuth_weight, 1.0);
+}
+
+#[test]
 fn threshold_moves_the_answer_and_the_margin() {
     let p = ReachPredictor::from_model(toy()).unwrap();
     let pose = Isometry3::translation(0.5, 0.0, 0.6);
