@@ -402,6 +402,32 @@ mod testbed_tests {
     }
 
     #[test]
+    fn ten_obstacles_are_cleared_and_the_plan_ends_holding_nothing() {
+        let bed = bed();
+        // the first 10-obstacle scene of `bench-plan --obstacles 10`
+        let mut srng = Pcg64Mcg::seed_from_u64(10 << 32);
+        let obstacles =
+            random_obstacles(&bed.scene, &[("A", 7), ("B", 3)], &mut srng).expect("room");
+        let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
+        let p = plan(&bed, &spec, 30.0, 2).expect("a plan");
+        let last = p.steps.last().map_or(&p.initial, |s| &s.state);
+        assert!(last.wiped.iter().all(|w| *w), "every strip wiped");
+        assert_eq!(last.held(), None, "nothing held at the end");
+        assert!(
+            last.obstacles
+                .iter()
+                .all(|o| matches!(o, ObstacleState::Resting { .. }))
+        );
+        assert!(p.obstacle_moves() >= 1);
+        // guided by which obstacles block which strips, the search stays small
+        assert!(
+            p.stats.motion_plans < 1000,
+            "{} motion plans",
+            p.stats.motion_plans
+        );
+    }
+
+    #[test]
     fn the_job_timeout_is_honoured() {
         let bed = bed();
         let mut srng = Pcg64Mcg::seed_from_u64(3);

@@ -766,9 +766,36 @@ impl<'a> TaskPlanner<'a> {
             PLACE => {
                 let obstacle = held?;
                 let s = &self.spec.surface;
-                let u = (2.0 * uniform01(rng) - 1.0) * s.half_size[0];
-                let v = (2.0 * uniform01(rng) - 1.0) * s.half_size[1];
-                let p = s.point(u, v);
+                // keep room for the fingers around the obstacles still to be moved: a
+                // place next to one of them could leave it with no grasp
+                let unwiped_bits = unwiped_mask(state);
+                let keep_clear: Vec<(f64, f64, f64)> = state
+                    .obstacles
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| blocking.get(*i).is_some_and(|m| m & unwiped_bits != 0))
+                    .filter_map(|(i, o)| match o {
+                        ObstacleState::Resting { pose } => Some((
+                            pose.translation.x,
+                            pose.translation.y,
+                            footprint_radius(&self.spec.obstacles[i].size),
+                        )),
+                        ObstacleState::Held { .. } => None,
+                    })
+                    .collect();
+                let r = footprint_radius(&self.spec.obstacles[obstacle].size);
+                let mut p = s.center;
+                for _ in 0..PLACE_TRIES {
+                    let u = (2.0 * uniform01(rng) - 1.0) * s.half_size[0];
+                    let v = (2.0 * uniform01(rng) - 1.0) * s.half_size[1];
+                    p = s.point(u, v);
+                    let roomy = keep_clear
+                        .iter()
+                        .all(|(x, y, rb)| (p.x - x).hypot(p.y - y) >= r + rb + FINGER_ROOM);
+                    if roomy {
+                        break;
+                    }
+                }
                 Transition::Place {
                     obstacle,
                     x: p.x,
@@ -1248,6 +1275,23 @@ impl<'a> TaskPlanner<'a> {
 /// weigh 1): going home is needed only now and then, and always succeeds.
 const HOME_WEIGHT: f64 = 0.4;
 
+/// Room kept free beside an obstacle still to be moved, beyond its footprint circle
+/// (m), for the open fingers of a grasp: on the Panda, the 1.5 cm the 8 cm opening
+/// leaves beside a 5 cm face, a finger's 1.5 cm and its 5 mm collision margin.
+const FINGER_ROOM: f64 = 0.035;
+
+/// Place samples drawn until one keeps room for the fingers around every obstacle
+/// still to be moved (the last one is taken otherwise).
+const PLACE_TRIES: usize = 8;
+
+/// Radius of the circle around an obstacle's footprint, whichever face it rests on
+/// (half the diagonal of its two largest sides).
+fn footprint_radius(size: &Vector3<f64>) -> f64 {
+    let mut d = [size.x.abs(), size.y.abs(), size.z.abs()];
+    d.sort_by(f64::total_cmp);
+    0.5 * d[1].hypot(d[2])
+}
+
 /// Probability that a grasp takes one of the obstacles resting on a strip still to
 /// wipe (when there is one) rather than any resting obstacle.
 const BLOCKER_BIAS: f64 = 0.9;
@@ -1421,6 +1465,62 @@ mod tests {
         eprintln!("{needless} needless moves, {plans} motion plans in 10 jobs");
         assert!(needless <= 4, "{needless} needless moves in 10 jobs");
         assert!(plans <= 10 * 40, "{plans} motion plans in 10 jobs");
+    }
+
+    #[test]
+    fn places_keep_room_for_the_fingers_around_obstacles_still_to_move() {
+        let spec = double_spec(&[
+            ("A1", [0.05, 0.05, 0.05], 0.0, 0.0),
+            ("A2", [0.05, 0.05, 0.05], 0.3, 0.3),
+        ]);
+        let world = DoubleWorld::new(spec.clone());
+        let flyer = FreeFlyer::default();
+        let arm = ArmModels {
+            kinematics: &flyer,
+            ik: &flyer,
+            tool_link: 1,
+            predictor: None,
+        };
+        let strip = DoubleStripPlanner::default();
+        let planner = TaskPlanner::new(
+            &spec,
+            [arm, arm],
+            &world,
+            &strip,
+            &TrapezoidTimer,
+            TaskPlannerConfig::default(),
+        );
+        let mut state = TaskState::initial(&spec);
+        state.obstacles[1] = ObstacleState::Held {
+            grasp: Pose::identity(),
+            params: GraspParams {
+                mode: grasp_modes(&spec.obstacles[1].size, &spec.grasp)[0].0,
+                tilt: 0.0,
+                slide: 0.0,
+            },
+        };
+        let blocking = planner.blocking_of(&state);
+        assert_eq!(blocking, vec![0b010, 0]);
+        let r = footprint_radius(&spec.obstacles[0].size);
+        assert!((r - 0.5 * 0.05f64.hypot(0.05)).abs() < 1e-12);
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        let (mut places, mut close) = (0, 0);
+        for _ in 0..2000 {
+            if let Some(Transition::Place { x, y, .. }) =
+                planner.sample_transition(&state, &blocking, &mut rng)
+            {
+                places += 1;
+                if x.hypot(y) < 2.0 * r + FINGER_ROOM {
+                    close += 1;
+                }
+            }
+        }
+        // the disc kept clear is 5 % of the surface: all 8 draws land in it 4e-11 of the time
+        assert!(places > 500, "{places} places");
+        assert_eq!(
+            close, 0,
+            "{close} of {places} places crowd the cube on the strip"
+        );
     }
 
     #[test]
