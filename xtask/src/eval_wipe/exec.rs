@@ -52,6 +52,10 @@ pub const CELL: f64 = 0.002;
 const GUARD_DEPTH: f64 = 0.025;
 /// Speed of the guarded descent below the planned surface (m/s).
 const GUARD_SPEED: f64 = 0.01;
+/// The compensator's gains from the inertia rule at this fraction of its step bound.
+const ICC_MARGIN: f64 = 0.15;
+/// Bandwidth of the nominal joint PD (rad/s).
+const JOINT_W: f64 = 60.0;
 /// Contact force at which a box being put down counts as down (N).
 pub const PLACE_FORCE: f64 = 2.0;
 /// How close to its planned place a box must be for a touch to count as put down (m);
@@ -454,8 +458,10 @@ impl<'a> Executor<'a> {
             let mut m = nalgebra::DMatrix::zeros(dof, dof);
             tamp_core::Dynamics::mass_matrix(&model, &q0, &mut m)?;
             let diag: Vec<f64> = (0..dof).map(|i| m[(i, i)]).collect();
-            ccfg.icc = IccGains::from_inertia(&diag, DT, 0.15);
-            ccfg.joint = JointGains::for_model(&model, &q0, 40.0, 1.0)?;
+            // compensator at 0.15 of its step bound, joint PD at 60 rad/s with the
+            // M qdd feed-forward: free motions track to ~1.5 mrad at 0.3 of the limits
+            ccfg.icc = IccGains::from_inertia(&diag, DT, ICC_MARGIN);
+            ccfg.joint = JointGains::for_model(&model, &q0, JOINT_W, 1.0)?;
             ccfg.feedforward = true;
             let mut ctrl = NricController::new(model.clone(), ccfg)?;
             ctrl.reset(&q0, &vec![0.0; dof])?;
@@ -713,10 +719,12 @@ impl<'a> Executor<'a> {
                         .unwrap_or_default()
                 },
             ),
-            PartSource::Object(id) => self
-                .truth
-                .get(id.index())
-                .map_or_else(|| "held object".into(), |o| o.name.clone()),
+            // world objects: the table, the surface, then the obstacles
+            PartSource::Object(id) => id
+                .index()
+                .checked_sub(2)
+                .and_then(|k| self.truth.get(k))
+                .map_or_else(|| "held object".into(), |o| format!("held {}", o.name)),
         };
         let env = |e: &EnvSource| match e {
             EnvSource::Object(id) => match id.index() {

@@ -49,7 +49,7 @@ pub struct Args {
     #[arg(long, default_value_t = 20.0)]
     pub plan_timeout: f64,
     /// Free motions run at this fraction of the joint velocity and acceleration limits.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.3)]
     pub speed_scale: f64,
     /// Perception error of the obstacles' positions: uniform in +/- this (mm).
     #[arg(long, default_value_t = 0.0)]
