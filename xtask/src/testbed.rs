@@ -239,7 +239,29 @@ impl Testbed {
 
     /// The collision side of one job (its obstacles).
     pub fn geometry(&self, spec: &TaskSpec) -> Result<TestbedGeometry<'_>> {
-        TestbedGeometry::new(self, spec)
+        TestbedGeometry::new(self, spec, Vector3::zeros())
+    }
+
+    /// [`Testbed::geometry`] for obstacles known only to within `margins` (m): every
+    /// obstacle modelled `margins.x.max(margins.y)` larger in the plane (perception's
+    /// accuracy) and `margins.z` taller (the surface model's: a box on a surface 1 cm
+    /// higher than believed stands 1 cm taller), in every rule and validator; its bottom
+    /// stays where it is, so a placed box still stands on the surface. An obstacle the
+    /// hand closes on or lets go of keeps its contact allowance instead.
+    pub fn geometry_with_margins(
+        &self,
+        spec: &TaskSpec,
+        margins: Vector3<f64>,
+    ) -> Result<TestbedGeometry<'_>> {
+        if !margins
+            .iter()
+            .all(|m| m.is_finite() && *m >= 0.0 && *m < 0.05)
+        {
+            return Err(anyhow!(
+                "planning margins must be in [0, 5 cm), got {margins:?}"
+            ));
+        }
+        TestbedGeometry::new(self, spec, margins)
     }
 
     /// The constrained strip planner of the wiper.
@@ -268,36 +290,77 @@ pub struct TestbedGeometry<'a> {
     wiper_space: Vec<ArmChecker>,
     options: CheckerOptions,
     gap: f64,
+    /// How every obstacle is modelled (but one the hand closes on).
+    margins: Inflate,
+}
+
+/// How an obstacle box is modelled: `shrink` smaller on every side (a resting box does
+/// not touch the surface), then `xy` larger in the plane and `up` taller (its bottom
+/// stays where it is).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inflate {
+    /// Taken off every side (m).
+    pub shrink: f64,
+    /// Added to both sides along the box's x and y (m).
+    pub xy: f64,
+    /// Added to the top (m).
+    pub up: f64,
+}
+
+impl Inflate {
+    /// `shrink` smaller on every side, nothing added.
+    pub fn shrunk(shrink: f64) -> Self {
+        Self {
+            shrink,
+            xy: 0.0,
+            up: 0.0,
+        }
+    }
+
+    /// The box of full size `size` (centred at its pose) so modelled: a box, or with
+    /// `up` the convex hull of its corners with the top raised.
+    pub fn shape(&self, size: &Vector3<f64>) -> Shape {
+        let h = size / 2.0;
+        let (hx, hy) = (h.x - self.shrink + self.xy, h.y - self.shrink + self.xy);
+        let (lo, hi) = (-(h.z - self.shrink), h.z - self.shrink + self.up);
+        if self.up == 0.0 {
+            return Shape::Box {
+                half_extents: Vector3::new(hx, hy, hi),
+            };
+        }
+        let points = (0..8)
+            .map(|c| {
+                nalgebra::Point3::new(
+                    if c & 1 == 0 { -hx } else { hx },
+                    if c & 2 == 0 { -hy } else { hy },
+                    if c & 4 == 0 { lo } else { hi },
+                )
+            })
+            .collect();
+        Shape::Convex { points }
+    }
 }
 
 /// The table, the surface (lowered by `surface_drop`), both arms at home and the job's
-/// obstacles, obstacle `i` shrunk by `shrink(i)` on every side.
+/// obstacles, obstacle `i` modelled as `inflate(i)` says.
 fn build_world(
     bed: &Testbed,
     spec: &TaskSpec,
     surface_drop: f64,
-    shrink: impl Fn(usize) -> f64,
+    inflate: impl Fn(usize) -> Inflate,
 ) -> geom_gjk::Result<(CollisionWorld, [RobotId; 2], Vec<ObjectId>)> {
     let homes = ArmId::BOTH.map(|id| spec.arms[id.index()].home.as_slice());
-    bed.world_of(&spec.obstacles, homes, [0.0, -surface_drop], shrink)
+    let colliders = ArmId::BOTH.map(|id| &bed.arm(id).collider);
+    bed.world_with(
+        colliders,
+        &spec.obstacles,
+        homes,
+        [0.0, -surface_drop],
+        inflate,
+    )
 }
 
 impl Testbed {
-    /// A collision world of the scene: the table and the surface raised by `offsets`
-    /// (negative: lowered), both arms at `arms` (by [`ArmId::index`])
-    /// and `obstacles` at their `initial` poses, obstacle `i` shrunk by `shrink(i)` on
-    /// every side. The planner's worlds and the execution check are both built here.
-    pub fn world_of(
-        &self,
-        obstacles: &[tamp_core::task::ObstacleSpec],
-        arms: [&[f64]; 2],
-        offsets: [f64; 2],
-        shrink: impl Fn(usize) -> f64,
-    ) -> geom_gjk::Result<(CollisionWorld, [RobotId; 2], Vec<ObjectId>)> {
-        let colliders = ArmId::BOTH.map(|id| &self.arm(id).collider);
-        self.world_with(colliders, obstacles, arms, offsets, shrink)
-    }
-
     /// The arms' collision models without their margins: every primitive
     /// [`MODEL_MARGIN`] smaller (radii, half lengths, box half extents), except the
     /// sponge's, whose box is only 2 mm larger than the sponge on its sides and not at
@@ -347,14 +410,18 @@ impl Testbed {
         }
     }
 
-    /// [`Testbed::world_of`] with other collision models of the arms.
+    /// A collision world of the scene: the table and the surface raised by `offsets`
+    /// (negative: lowered), both arms at `arms` (by [`ArmId::index`]) with the collision
+    /// models `colliders`, and `obstacles` at their `initial` poses, obstacle `i`
+    /// modelled as `inflate(i)` says. The planner's worlds (the arms' own models) and
+    /// the execution check (the models without margins) are both built here.
     pub fn world_with(
         &self,
         colliders: [&Arc<RobotCollider>; 2],
         obstacles: &[tamp_core::task::ObstacleSpec],
         arms: [&[f64]; 2],
         offsets: [f64; 2],
-        shrink: impl Fn(usize) -> f64,
+        inflate: impl Fn(usize) -> Inflate,
     ) -> geom_gjk::Result<(CollisionWorld, [RobotId; 2], Vec<ObjectId>)> {
         let scene = &self.scene;
 
@@ -390,19 +457,22 @@ impl Testbed {
         let robots = [ids[0], ids[1]];
         let mut objects = Vec::new();
         for (i, o) in obstacles.iter().enumerate() {
-            let half = o.size / 2.0 - Vector3::repeat(shrink(i));
-            objects.push(w.add_movable(&o.name, &Shape::Box { half_extents: half }, o.initial)?);
+            objects.push(w.add_movable(&o.name, &inflate(i).shape(&o.size), o.initial)?);
         }
         Ok((w, robots, objects))
     }
 }
 
 impl<'a> TestbedGeometry<'a> {
-    fn new(bed: &'a Testbed, spec: &TaskSpec) -> Result<Self> {
+    fn new(bed: &'a Testbed, spec: &TaskSpec, margins: Vector3<f64>) -> Result<Self> {
         let scene = &bed.scene;
-        let (wiper_world, robots, obstacles) =
-            build_world(bed, spec, PAD_ALLOWANCE, |_| OBSTACLE_SHRINK)?;
-        let (gripper_world, _, _) = build_world(bed, spec, 0.0, |_| OBSTACLE_SHRINK)?;
+        let margins = Inflate {
+            shrink: OBSTACLE_SHRINK,
+            xy: margins.x.max(margins.y),
+            up: margins.z,
+        };
+        let (wiper_world, robots, obstacles) = build_world(bed, spec, PAD_ALLOWANCE, |_| margins)?;
+        let (gripper_world, _, _) = build_world(bed, spec, 0.0, |_| margins)?;
         // the wiper sweeps its own footprint: its width across the strip, which may
         // exceed the strip's, and half its length beyond each end
         let [wiper_width, wiper_length] = bed.arm(ArmId::Wiper).tool_extent;
@@ -446,6 +516,7 @@ impl<'a> TestbedGeometry<'a> {
             wiper_space,
             options,
             gap: scene.obstacles.min_gap.min(0.005),
+            margins,
         })
     }
 
@@ -527,11 +598,12 @@ impl TaskGeometry for TestbedGeometry<'_> {
         } else {
             0.0
         };
+        // the obstacle the hand closes on: its contact allowance, not the margins
         let world = build_world(self.bed, &self.spec, drop, |i| {
             if i == obstacle {
-                CONTACT_SHRINK
+                Inflate::shrunk(CONTACT_SHRINK)
             } else {
-                OBSTACLE_SHRINK
+                self.margins
             }
         })
         .and_then(|(mut w, _, _)| {
@@ -657,5 +729,38 @@ impl StripPlanner for StripAdapter {
             .plan(q_start, &e.translation.vector, validator, termination, rng)
             .map(|p| p.path)
             .map_err(bad)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inflation_grows_boxes_in_the_plane_and_upward_only() {
+        let size = Vector3::new(0.10, 0.05, 0.05);
+        let Shape::Box { half_extents: h } = Inflate::shrunk(0.001).shape(&size) else {
+            panic!("a shrunk box stays a box");
+        };
+        assert!((h - Vector3::new(0.049, 0.024, 0.024)).norm() < 1e-12);
+        let grown = Inflate {
+            shrink: 0.001,
+            xy: 0.005,
+            up: 0.01,
+        };
+        let Shape::Convex { points } = grown.shape(&size) else {
+            panic!("a box grown upward is a hull");
+        };
+        let (lo, hi) = points
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.z), b.max(p.z)));
+        // the bottom stays 1 mm above the surface, the top rises by 1 cm
+        assert!(
+            (lo + 0.024).abs() < 1e-12 && (hi - 0.034).abs() < 1e-12,
+            "{lo} {hi}"
+        );
+        let xmax = points.iter().map(|p| p.x).fold(f64::MIN, f64::max);
+        assert!((xmax - 0.054).abs() < 1e-12);
+        assert!(tamp_core::Shape::Convex { points }.is_valid());
     }
 }

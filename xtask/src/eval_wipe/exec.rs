@@ -663,7 +663,7 @@ impl<'a> Executor<'a> {
         let (mut w, robots, ids) =
             self.bed
                 .world_with(colliders, &truth, [&q[0], &q[1]], offsets, |_| {
-                    OBSTACLE_SHRINK
+                    crate::testbed::Inflate::shrunk(OBSTACLE_SHRINK)
                 })?;
         let gripper = self.bed.arm(ArmId::Gripper);
         if let Some((held, _)) = self.picked {

@@ -76,6 +76,13 @@ pub struct Args {
     /// Skip the recording (run.mcap).
     #[arg(long)]
     pub no_record: bool,
+    /// What the planner allows for not knowing where the obstacles truly are: their
+    /// boxes grown by this in the plane (mm; perception's accuracy) ...
+    #[arg(long, default_value_t = 5.0)]
+    pub plan_margin_xy_mm: f64,
+    /// ... and by this in height (mm; the surface model's accuracy).
+    #[arg(long, default_value_t = 10.0)]
+    pub plan_margin_z_mm: f64,
 }
 
 /// Runs the command.
@@ -145,6 +152,11 @@ pub fn run(mut args: Args) -> Result<()> {
         );
     }
     std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let margins = nalgebra::Vector3::new(
+        args.plan_margin_xy_mm,
+        args.plan_margin_xy_mm,
+        args.plan_margin_z_mm,
+    ) * 1e-3;
     let faults = Faults {
         pose_xy: args.pose_error_mm * 1e-3,
         pose_yaw: args.yaw_error_deg.to_radians(),
@@ -183,7 +195,7 @@ pub fn run(mut args: Args) -> Result<()> {
         phase_bar.set_message("planning");
         phase_bar.set_length(1);
         phase_bar.set_position(0);
-        let geometry = bed.geometry(&spec)?;
+        let geometry = bed.geometry_with_margins(&spec, margins)?;
         let config = TaskPlannerConfig {
             timeout: Duration::from_secs_f64(args.plan_timeout),
             rules: RuleSwitches::ALL,
@@ -277,7 +289,7 @@ pub fn run(mut args: Args) -> Result<()> {
         "config": {
             "scene": scene.display().to_string(), "trials": args.trials, "seed": args.seed,
             "force_n": args.force, "speed_scale": args.speed_scale, "plan_timeout_s": args.plan_timeout,
-            "faults": faults, "sponge_n_m": exec::K_SPONGE, "control_hz": 1.0 / exec::DT,
+            "faults": faults, "plan_margins_m": [margins.x, margins.y, margins.z], "sponge_n_m": exec::K_SPONGE, "control_hz": 1.0 / exec::DT,
         },
         "trials": trials,
         "summary": summary,
