@@ -7,6 +7,7 @@
 //! warm-started at every control tick) along the strip at the compressed pad height
 //! (surface minus F_ref / K_env), not by motion-rrt's constrained planner.
 
+use crate::eval_wipe::exec::{cruise, min_jerk};
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use kin_urdf::{IkConfig, IkSolver, RobotModel};
@@ -117,29 +118,6 @@ struct Plan {
     phase: Vec<Phase>,
     /// Desired pad position (robot frame) where the phase is Cartesian.
     pad: Vec<Option<Point3<f64>>>,
-}
-
-fn min_jerk(s: f64) -> f64 {
-    let s = s.clamp(0.0, 1.0);
-    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
-}
-
-/// Distance along a path of length `len` at time `t` for cruise speed `v` with
-/// cosine-blended acceleration over `ta` at both ends; total time `len / v + ta`.
-fn cruise(t: f64, len: f64, v: f64, ta: f64) -> f64 {
-    let total = len / v + ta;
-    let t = t.clamp(0.0, total);
-    // distance covered during a blend of length ta: v ta / 2
-    let blend = |u: f64| {
-        v * (u / 2.0 - ta / (2.0 * std::f64::consts::PI) * (std::f64::consts::PI * u / ta).sin())
-    };
-    if t < ta {
-        blend(t)
-    } else if t <= total - ta {
-        v * ta / 2.0 + v * (t - ta)
-    } else {
-        len - blend(total - t)
-    }
 }
 
 struct Planner<'a> {

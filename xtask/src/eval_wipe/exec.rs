@@ -292,14 +292,15 @@ fn xy_yaw(p: &Pose) -> [f64; 3] {
     [p.translation.x, p.translation.y, yaw_of(p)]
 }
 
-fn min_jerk(s: f64) -> f64 {
+/// The minimum-jerk blend `10 s^3 - 15 s^4 + 6 s^5` of `s` clamped into `[0, 1]`.
+pub fn min_jerk(s: f64) -> f64 {
     let s = s.clamp(0.0, 1.0);
     s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 }
 
 /// Distance along a path of length `len` at time `t` for cruise speed `v` with
 /// cosine-blended acceleration over `ta` at both ends; total time `len / v + ta`.
-fn cruise(t: f64, len: f64, v: f64, ta: f64) -> f64 {
+pub fn cruise(t: f64, len: f64, v: f64, ta: f64) -> f64 {
     let total = len / v + ta;
     let t = t.clamp(0.0, total);
     let blend = |u: f64| {
