@@ -292,6 +292,8 @@ pub struct TestbedGeometry<'a> {
     gap: f64,
     /// How every obstacle is modelled (but one the hand closes on).
     margins: Inflate,
+    /// With a height margin: the gripper arm against the surface raised by it.
+    gripper_floor: Option<ArmChecker>,
 }
 
 /// How an obstacle box is modelled: `shrink` smaller on every side (a resting box does
@@ -506,6 +508,30 @@ impl<'a> TestbedGeometry<'a> {
             )?;
             wiper_space.push(ArmChecker::new(&w, id, options)?);
         }
+        // the gripper arm's links (not what it carries) keep the height margin from the
+        // surface too: its primitives carry MODEL_MARGIN already, the rest is a floor
+        let lift = margins.up - MODEL_MARGIN;
+        let gripper_floor = if lift > 0.0 {
+            let mut w = CollisionWorld::new();
+            let mut floor = scene.surface.pose();
+            floor.translation.z += lift;
+            w.add_static(
+                "surface margin",
+                &Shape::Box {
+                    half_extents: scene.surface.half_extents(),
+                },
+                floor,
+            )?;
+            let id = w.add_robot(
+                &gripper.name,
+                Arc::clone(&gripper.collider),
+                gripper.base,
+                &spec.arms[ArmId::Gripper.index()].home,
+            )?;
+            Some(ArmChecker::new(&w, id, options)?)
+        } else {
+            None
+        };
         Ok(Self {
             bed,
             spec: spec.clone(),
@@ -517,6 +543,7 @@ impl<'a> TestbedGeometry<'a> {
             options,
             gap: scene.obstacles.min_gap.min(0.005),
             margins,
+            gripper_floor,
         })
     }
 
@@ -552,6 +579,46 @@ impl<'a> TestbedGeometry<'a> {
     }
 }
 
+impl TestbedGeometry<'_> {
+    /// `v`, and for the gripper arm with a height margin also its floor check.
+    fn with_floor<'b>(
+        &'b self,
+        arm: ArmId,
+        v: Box<dyn MotionValidator + 'b>,
+    ) -> Box<dyn MotionValidator + 'b> {
+        match (&self.gripper_floor, arm) {
+            (Some(floor), ArmId::Gripper) => Box::new(Both(v, floor)),
+            _ => v,
+        }
+    }
+}
+
+/// Valid where both validators are.
+struct Both<'b>(Box<dyn MotionValidator + 'b>, &'b ArmChecker);
+
+impl StateValidator for Both<'_> {
+    fn dof(&self) -> usize {
+        self.0.dof()
+    }
+    fn is_valid(&self, q: &[f64]) -> bool {
+        self.0.is_valid(q) && self.1.is_valid(q)
+    }
+}
+
+impl MotionValidator for Both<'_> {
+    fn check_motion(&self, a: &[f64], b: &[f64]) -> MotionCheck {
+        match (self.0.check_motion(a, b), self.1.check_motion(a, b)) {
+            (MotionCheck::Valid, MotionCheck::Valid) => MotionCheck::Valid,
+            (MotionCheck::Invalid { last_valid: x }, MotionCheck::Invalid { last_valid: y }) => {
+                MotionCheck::Invalid {
+                    last_valid: x.min(y),
+                }
+            }
+            (c @ MotionCheck::Invalid { .. }, _) | (_, c @ MotionCheck::Invalid { .. }) => c,
+        }
+    }
+}
+
 /// A validator that rejects everything: what a world that could not be built offers.
 struct Reject(usize);
 
@@ -581,7 +648,7 @@ impl TaskGeometry for TestbedGeometry<'_> {
             .world(state, arm)
             .and_then(|w| ArmChecker::new(&w, self.robots[arm.index()], self.options))
         {
-            Ok(c) => Box::new(c),
+            Ok(c) => self.with_floor(arm, Box::new(c)),
             Err(_) => Box::new(Reject(dof)),
         }
     }
@@ -611,7 +678,7 @@ impl TaskGeometry for TestbedGeometry<'_> {
             Ok(w)
         });
         match world.and_then(|w| ArmChecker::new(&w, self.robots[arm.index()], self.options)) {
-            Ok(c) => Box::new(c),
+            Ok(c) => self.with_floor(arm, Box::new(c)),
             Err(_) => Box::new(Reject(dof)),
         }
     }

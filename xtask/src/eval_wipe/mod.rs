@@ -195,33 +195,29 @@ pub fn run(mut args: Args) -> Result<()> {
         phase_bar.set_message("planning");
         phase_bar.set_length(1);
         phase_bar.set_position(0);
-        let geometry = bed.geometry_with_margins(&spec, margins)?;
-        let config = TaskPlannerConfig {
-            timeout: Duration::from_secs_f64(args.plan_timeout),
-            rules: RuleSwitches::ALL,
-            ..Default::default()
-        };
-        let wipe_speed = config.wipe_speed;
-        let planner = TaskPlanner::new(
-            &spec,
-            bed.arm_models(true),
-            &geometry,
-            &strip,
-            &TrapezoidTimer,
-            config,
-        );
-        let [mut w, mut g] = motion_planners(&bed)?;
-        let mut motions: [&mut dyn MotionPlanner; 2] = [&mut w, &mut g];
+        // plan with the margins; where that finds nothing in half the time, without
         let t_plan = Instant::now();
-        let plan: std::result::Result<TaskPlan, String> = planner
-            .plan(&mut motions, &mut rng)
-            .map_err(|e| e.to_string())
-            .and_then(|p| {
-                planner
-                    .validate_plan(&p)
-                    .map(|()| p)
-                    .map_err(|(i, j)| format!("segment {j} of step {i} fails re-validation"))
-            });
+        let mut plan: std::result::Result<TaskPlan, String> = Err(String::new());
+        let mut used = margins;
+        let attempts: &[nalgebra::Vector3<f64>] = if margins == nalgebra::Vector3::zeros() {
+            &[margins]
+        } else {
+            &[margins, nalgebra::Vector3::zeros()]
+        };
+        for (k, m) in attempts.iter().enumerate() {
+            let left = args.plan_timeout - t_plan.elapsed().as_secs_f64();
+            let budget = if k + 1 < attempts.len() {
+                left / 2.0
+            } else {
+                left
+            };
+            used = *m;
+            plan = plan_job(&bed, &spec, &strip, *m, budget, &mut rng);
+            if plan.is_ok() {
+                break;
+            }
+        }
+        let wipe_speed = TaskPlannerConfig::default().wipe_speed;
         let plan_s = t_plan.elapsed().as_secs_f64();
         let plan = match plan {
             Ok(p) => p,
@@ -233,6 +229,12 @@ pub fn run(mut args: Args) -> Result<()> {
                 continue;
             }
         };
+        if used != margins {
+            say(
+                &bars,
+                format!("trial {trial}: planned without the margins (none found with them)"),
+            )?;
+        }
         let cfg = ExecConfig {
             force: args.force,
             wipe_speed,
@@ -251,7 +253,8 @@ pub fn run(mut args: Args) -> Result<()> {
         let exec_wall = t_exec.elapsed().as_secs_f64();
         match res {
             Ok(r) => {
-                let v = trial_json(trial, trial_seed, &plan, plan_s, exec_wall, &r);
+                let mut v = trial_json(trial, trial_seed, &plan, plan_s, exec_wall, &r);
+                v["plan_margins_m"] = json!([used.x, used.y, used.z]);
                 say(
                     &bars,
                     format!(
@@ -360,6 +363,45 @@ pub fn run(mut args: Args) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// Plans one job with the obstacles grown by `margins` within `timeout` seconds, the
+/// plan re-validated end to end.
+fn plan_job(
+    bed: &Testbed,
+    spec: &TaskSpec,
+    strip: &crate::testbed::StripAdapter,
+    margins: nalgebra::Vector3<f64>,
+    timeout: f64,
+    rng: &mut Pcg64Mcg,
+) -> std::result::Result<TaskPlan, String> {
+    let geometry = bed
+        .geometry_with_margins(spec, margins)
+        .map_err(|e| format!("{e:#}"))?;
+    let config = TaskPlannerConfig {
+        timeout: Duration::from_secs_f64(timeout.max(0.1)),
+        rules: RuleSwitches::ALL,
+        ..Default::default()
+    };
+    let planner = TaskPlanner::new(
+        spec,
+        bed.arm_models(true),
+        &geometry,
+        strip,
+        &TrapezoidTimer,
+        config,
+    );
+    let [mut w, mut g] = motion_planners(bed).map_err(|e| format!("{e:#}"))?;
+    let mut motions: [&mut dyn MotionPlanner; 2] = [&mut w, &mut g];
+    planner
+        .plan(&mut motions, rng)
+        .map_err(|e| e.to_string())
+        .and_then(|p| {
+            planner
+                .validate_plan(&p)
+                .map(|()| p)
+                .map_err(|(i, j)| format!("segment {j} of step {i} fails re-validation"))
+        })
 }
 
 /// A line above the progress bars, or on stderr when they are hidden (no terminal).
