@@ -274,6 +274,7 @@ pub fn run(mut args: Args) -> Result<()> {
             }
             Err(e) => {
                 say(&bars, format!("trial {trial}: execution failed: {e:#}"))?;
+                // EVAL_WIPE_DEBUG=1 (with RUST_BACKTRACE=1): where in the executor it failed
                 if std::env::var_os("EVAL_WIPE_DEBUG").is_some() {
                     eprintln!("{e:?}");
                 }
