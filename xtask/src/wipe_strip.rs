@@ -7,10 +7,10 @@
 //! warm-started at every control tick) along the strip at the compressed pad height
 //! (surface minus F_ref / K_env), not by motion-rrt's constrained planner.
 
-use crate::eval_wipe::exec::{cruise, min_jerk};
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use kin_urdf::{IkConfig, IkSolver, RobotModel};
+use motion_rrt::timing::{cruise, min_jerk};
 use nalgebra::{Matrix3, Point2, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use nric_control::{Mode, NricConfig, NricController};
 use rand::SeedableRng;

@@ -620,6 +620,45 @@ pub fn wipe_trajectory(
     parameterize(curve, limits, &cfg)
 }
 
+/// The minimum-jerk blend `10 s^3 - 15 s^4 + 6 s^5` of `s` clamped into `[0, 1]`: 0 to 1
+/// with zero velocity and acceleration at both ends.
+///
+/// ```
+/// use motion_rrt::timing::min_jerk;
+/// assert_eq!(min_jerk(0.0), 0.0);
+/// assert!((min_jerk(0.5) - 0.5).abs() < 1e-12);
+/// assert_eq!(min_jerk(3.0), 1.0);
+/// ```
+pub fn min_jerk(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+}
+
+/// Distance along a path of length `len` at time `t` for cruise speed `v` with
+/// cosine-blended acceleration over `ta` at both ends (rest to rest); the whole move
+/// takes `len / v + ta`. `t` is clamped into that range.
+///
+/// ```
+/// use motion_rrt::timing::cruise;
+/// let (len, v, ta) = (0.5, 0.1, 0.25);
+/// assert_eq!(cruise(0.0, len, v, ta), 0.0);
+/// assert!((cruise(len / v + ta, len, v, ta) - len).abs() < 1e-12);
+/// ```
+pub fn cruise(t: f64, len: f64, v: f64, ta: f64) -> f64 {
+    let total = len / v + ta;
+    let t = t.clamp(0.0, total);
+    let blend = |u: f64| {
+        v * (u / 2.0 - ta / (2.0 * std::f64::consts::PI) * (std::f64::consts::PI * u / ta).sin())
+    };
+    if t < ta {
+        blend(t)
+    } else if t <= total - ta {
+        v * ta / 2.0 + v * (t - ta)
+    } else {
+        len - blend(total - t)
+    }
+}
+
 /// Largest ratio of |velocity| / limit and |acceleration| / limit over samples taken at
 /// `rate` Hz (1.0 means at the limit).
 pub fn limit_usage(traj: &Trajectory, limits: &[JointLimits], rate: f64) -> Result<(f64, f64)> {

@@ -1,7 +1,7 @@
 //! Time parameterisation against closed-form profiles, limits, continuity and the wipe's
 //! constant tool speed.
 
-use motion_rrt::timing::{limit_usage, max_residual};
+use motion_rrt::timing::{cruise, limit_usage, max_residual, min_jerk};
 use motion_rrt::{
     Curve, StripConfig, StripPlanner, TimingConfig, ToolLineConstraint, parameterize,
     wipe_trajectory,
@@ -244,4 +244,25 @@ impl<K: Kinematics> Tol for ToolLineConstraint<K> {
     fn tolerance_value(&self) -> f64 {
         tamp_core::Constraint::tolerance(self)
     }
+}
+
+#[test]
+fn the_wipe_profile_cruises_at_speed_and_ends_at_rest_at_the_end() {
+    let (len, v, ta) = (0.5, 0.1, 0.25);
+    let total = len / v + ta;
+    assert_eq!(cruise(0.0, len, v, ta), 0.0);
+    assert!((cruise(total, len, v, ta) - len).abs() < 1e-12);
+    let dt = 1e-4;
+    let speed = |t: f64| (cruise(t + dt, len, v, ta) - cruise(t, len, v, ta)) / dt;
+    assert!((speed(total / 2.0) - v).abs() < 1e-9);
+    assert!(speed(0.0) < 0.01 * v && speed(total - dt) < 0.01 * v);
+    let mut prev = 0.0;
+    for k in 0..=1000 {
+        let s = cruise(total * k as f64 / 1000.0, len, v, ta);
+        assert!(s >= prev - 1e-12);
+        prev = s;
+    }
+    assert_eq!(min_jerk(-1.0), 0.0);
+    assert_eq!(min_jerk(2.0), 1.0);
+    assert!((min_jerk(0.5) - 0.5).abs() < 1e-12);
 }

@@ -5,7 +5,7 @@ use rand_pcg::Pcg64Mcg;
 use std::time::{Duration, Instant};
 use tamp_core::Kinematics;
 use tamp_core::task::{
-    ArmId, ArmModels, FailureCause, ObstacleState, RuleSwitches, TaskError, TaskGeometry, TaskPlan,
+    ArmId, FailureCause, ObstacleState, RuleSwitches, TaskError, TaskGeometry, TaskPlan,
     TaskPlanner, TaskPlannerConfig, TaskSpec, Transition, TrapezoidTimer,
 };
 use tamp_core::testing::task_double::{
@@ -19,12 +19,7 @@ fn plan(
 ) -> (Result<TaskPlan, TaskError>, DoubleWorld) {
     let world = DoubleWorld::new(spec.clone());
     let flyer = FreeFlyer::default();
-    let arm = ArmModels {
-        kinematics: &flyer,
-        ik: &flyer,
-        tool_link: 1,
-        predictor: None,
-    };
+    let arm = flyer.arm_models();
     let strip = DoubleStripPlanner {
         base: spec.arms[ArmId::Wiper.index()].base,
     };

@@ -6,6 +6,7 @@
 #![allow(unsafe_code)] // the counting allocator below
 
 use kin_urdf::{IkConfig, IkSolver, RobotModel};
+use motion_rrt::timing::cruise;
 use nalgebra::{
     DMatrix, DVector, Matrix3, Matrix6xX, Rotation3, Translation3, UnitQuaternion, Vector3,
 };
@@ -46,23 +47,6 @@ fn indy7() -> (RobotModel, usize) {
     let model = RobotModel::load(path).unwrap().model;
     let pad = model.link_id("wiper_pad").unwrap();
     (model, pad)
-}
-
-/// Distance along a path of length `len` at time `t`: cruise speed `v`, cosine-blended
-/// acceleration over `ta` at both ends.
-fn cruise(t: f64, len: f64, v: f64, ta: f64) -> f64 {
-    let total = len / v + ta;
-    let t = t.clamp(0.0, total);
-    let blend = |u: f64| {
-        v * (u / 2.0 - ta / (2.0 * std::f64::consts::PI) * (std::f64::consts::PI * u / ta).sin())
-    };
-    if t < ta {
-        blend(t)
-    } else if t <= total - ta {
-        v * ta / 2.0 + v * (t - ta)
-    } else {
-        len - blend(total - t)
-    }
 }
 
 /// Joint path: the pad pressed at the compressed height, then sliding 0.1 m along +y.

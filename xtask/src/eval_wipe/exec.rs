@@ -21,7 +21,7 @@ use crate::testbed::{OBSTACLE_SHRINK, PAD_ALLOWANCE, Testbed};
 use anyhow::{Context, Result, anyhow, bail};
 use geom_gjk::{ArmChecker, CheckerOptions, CollisionPair, EnvSource, PartSource};
 use kin_urdf::{IkConfig, IkSolver, RobotModel};
-use motion_rrt::timing::{Curve, TimingConfig, parameterize};
+use motion_rrt::timing::{Curve, TimingConfig, cruise, min_jerk, parameterize};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use nric_control::{IccGains, JointGains, Mode, NricConfig, NricController};
 use rand::SeedableRng;
@@ -290,29 +290,6 @@ fn yaw_of(p: &Pose) -> f64 {
 
 fn xy_yaw(p: &Pose) -> [f64; 3] {
     [p.translation.x, p.translation.y, yaw_of(p)]
-}
-
-/// The minimum-jerk blend `10 s^3 - 15 s^4 + 6 s^5` of `s` clamped into `[0, 1]`.
-pub fn min_jerk(s: f64) -> f64 {
-    let s = s.clamp(0.0, 1.0);
-    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
-}
-
-/// Distance along a path of length `len` at time `t` for cruise speed `v` with
-/// cosine-blended acceleration over `ta` at both ends; total time `len / v + ta`.
-pub fn cruise(t: f64, len: f64, v: f64, ta: f64) -> f64 {
-    let total = len / v + ta;
-    let t = t.clamp(0.0, total);
-    let blend = |u: f64| {
-        v * (u / 2.0 - ta / (2.0 * std::f64::consts::PI) * (std::f64::consts::PI * u / ta).sin())
-    };
-    if t < ta {
-        blend(t)
-    } else if t <= total - ta {
-        v * ta / 2.0 + v * (t - ta)
-    } else {
-        len - blend(total - t)
-    }
 }
 
 fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {

@@ -782,27 +782,6 @@ mod tests {
     }
 
     #[test]
-    fn the_wipe_profile_cruises_at_speed_and_ends_at_rest_at_the_end() {
-        let (len, v, ta) = (0.5, 0.1, 0.25);
-        let total = len / v + ta;
-        assert_eq!(exec::cruise(0.0, len, v, ta), 0.0);
-        assert!((exec::cruise(total, len, v, ta) - len).abs() < 1e-12);
-        let dt = 1e-4;
-        let speed = |t: f64| (exec::cruise(t + dt, len, v, ta) - exec::cruise(t, len, v, ta)) / dt;
-        assert!((speed(total / 2.0) - v).abs() < 1e-9);
-        assert!(speed(0.0) < 0.01 * v && speed(total - dt) < 0.01 * v);
-        let mut prev = 0.0;
-        for k in 0..=1000 {
-            let s = exec::cruise(total * k as f64 / 1000.0, len, v, ta);
-            assert!(s >= prev - 1e-12);
-            prev = s;
-        }
-        assert_eq!(exec::min_jerk(-1.0), 0.0);
-        assert_eq!(exec::min_jerk(2.0), 1.0);
-        assert!((exec::min_jerk(0.5) - 0.5).abs() < 1e-12);
-    }
-
-    #[test]
     fn perception_error_stays_within_its_bounds_and_the_truth_follows_the_surface() {
         let root = crate::repo_root();
         let scene =

@@ -1360,12 +1360,7 @@ mod tests {
     fn plan(spec: &TaskSpec, config: TaskPlannerConfig, seed: u64) -> Result<TaskPlan, TaskError> {
         let world = DoubleWorld::new(spec.clone());
         let flyer = FreeFlyer::default();
-        let arm = ArmModels {
-            kinematics: &flyer,
-            ik: &flyer,
-            tool_link: 1,
-            predictor: None,
-        };
+        let arm = flyer.arm_models();
         let strip = DoubleStripPlanner {
             base: spec.arms[ArmId::Wiper.index()].base,
         };
@@ -1475,12 +1470,7 @@ mod tests {
         ]);
         let world = DoubleWorld::new(spec.clone());
         let flyer = FreeFlyer::default();
-        let arm = ArmModels {
-            kinematics: &flyer,
-            ik: &flyer,
-            tool_link: 1,
-            predictor: None,
-        };
+        let arm = flyer.arm_models();
         let strip = DoubleStripPlanner::default();
         let planner = TaskPlanner::new(
             &spec,
@@ -1532,12 +1522,7 @@ mod tests {
         let spec = double_spec(&[("A1", [0.05, 0.05, 0.05], 0.0, 0.0)]);
         let world = DoubleWorld::new(spec.clone());
         let flyer = FreeFlyer::default();
-        let arm = ArmModels {
-            kinematics: &flyer,
-            ik: &flyer,
-            tool_link: 1,
-            predictor: None,
-        };
+        let arm = flyer.arm_models();
         let strip = DoubleStripPlanner::default();
         let planner = TaskPlanner::new(
             &spec,

@@ -9,7 +9,7 @@ use crate::planning::{
     StateValidator, Termination, uniform01,
 };
 use crate::task::{
-    ArmId, ArmSpec, ObstacleSpec, ObstacleState, StripPlanner, StripSpec, SurfaceSpec,
+    ArmId, ArmModels, ArmSpec, ObstacleSpec, ObstacleState, StripPlanner, StripSpec, SurfaceSpec,
     TaskGeometry, TaskSpec, TaskState,
 };
 use crate::{
@@ -27,6 +27,19 @@ pub struct FreeFlyer {
     names: Vec<String>,
     links: Vec<String>,
     limits: Vec<JointLimits>,
+}
+
+impl FreeFlyer {
+    /// The flyer as the task planner sees an arm: its own kinematics and IK, the tool
+    /// link, no reachability predictor.
+    pub fn arm_models(&self) -> ArmModels<'_> {
+        ArmModels {
+            kinematics: self,
+            ik: self,
+            tool_link: 1,
+            predictor: None,
+        }
+    }
 }
 
 impl Default for FreeFlyer {
