@@ -12,7 +12,9 @@ pub use features::{
     Encoding, FEATURE_VERSION, FeatureMap, FeatureMapSpec, MAX_ENCODED_DIM, RawFeatures,
 };
 pub use model::{
-    Accuracies, EncodingScore, Kernel, MODEL_FORMAT, MODEL_FORMAT_VERSION, ModelFile,
+    Accuracies, AnswerPath, EncodingScore, Kernel, MODEL_FORMAT, MODEL_FORMAT_VERSION, ModelFile,
     ReachPredictor, TrainingInfo,
 };
-pub use svm::{FastRbf, LANES, RbfSvm, Scaler, exp2_lanes, exp2_neg_lanes};
+pub use svm::{
+    BoundedDecision, EXP2_REL_ERROR, FastRbf, LANES, RbfSvm, Scaler, exp2_lanes, exp2_neg_lanes,
+};

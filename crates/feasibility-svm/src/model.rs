@@ -287,11 +287,45 @@ impl ReachPredictor {
 
 impl FeasibilityPredictor for ReachPredictor {
     fn predict(&self, tool_pose: &Pose) -> Prediction {
-        let d = self.decision(tool_pose);
-        let margin = d - self.threshold;
-        Prediction {
+        self.predict_certified(tool_pose).0
+    }
+}
+
+/// Which path gave an answer of [`ReachPredictor::predict_certified`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AnswerPath {
+    /// The fast f32 path, whose error bound could not change the sign.
+    Fast,
+    /// The f64 reference path (the fast path's bound straddled the threshold).
+    Reference,
+}
+
+impl ReachPredictor {
+    /// The answer and margin for an encoded (unscaled) input, with the same label
+    /// as the f64 reference path on every input: the fast path answers when its
+    /// error bound ([`crate::FastRbf::decision_bounded`]) cannot change the side
+    /// of the threshold, the reference path otherwise.
+    pub fn predict_encoded(&self, x: &[f64]) -> (Prediction, AnswerPath) {
+        let fast = self.fast.decision_bounded(x);
+        if fast.decides(self.threshold) {
+            let margin = fast.value - self.threshold;
+            let p = Prediction {
+                feasible: margin > 0.0,
+                margin,
+            };
+            return (p, AnswerPath::Fast);
+        }
+        let margin = self.decision_reference_encoded(x) - self.threshold;
+        let p = Prediction {
             feasible: margin > 0.0,
             margin,
-        }
+        };
+        (p, AnswerPath::Reference)
+    }
+
+    /// [`FeasibilityPredictor::predict`] and which path answered: the label is
+    /// always the f64 reference path's, the time mostly the fast path's.
+    pub fn predict_certified(&self, tool_pose: &Pose) -> (Prediction, AnswerPath) {
+        self.predict_encoded(&self.encode_pose(tool_pose))
     }
 }

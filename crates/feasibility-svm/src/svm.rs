@@ -225,6 +225,11 @@ const EXP2_C: [f32; 6] = [
 /// one vector instruction.
 #[inline(always)]
 pub fn exp2_lanes(t: &[f32; LANES]) -> [f32; LANES] {
+    exp2_lanes_impl(t)
+}
+
+#[inline(always)]
+fn exp2_lanes_impl(t: &[f32; LANES]) -> [f32; LANES] {
     const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23: adding it rounds to an integer
     let mut c = [0.0f32; LANES];
     let mut k = [0.0f32; LANES];
@@ -262,16 +267,67 @@ pub fn exp2_neg_lanes(d2: &[f32; LANES]) -> [f32; LANES] {
     exp2_lanes(&t)
 }
 
+/// Bound on the relative error of [`exp2_lanes`] for
+/// `-125 <= t <= 0`, rounding of the evaluation included (the polynomial's own error
+/// is below 1e-7; the tests measure below 3e-7 over the range).
+pub const EXP2_REL_ERROR: f64 = 4e-7;
+const _: () = assert!(3e-7 < EXP2_REL_ERROR);
+
+/// Unit roundoff of f32 (`2^-24`).
+const U32: f64 = 5.960_464_477_539_063e-8;
+
+/// `gamma_n = n u / (1 - n u)`: the classic bound on the relative error of `n`
+/// rounded f32 operations in a row.
+fn gamma_n(n: usize) -> f64 {
+    let nu = n as f64 * U32;
+    nu / (1.0 - nu)
+}
+
 /// Blocks of [`LANES`] support vectors summed in f32 before the partial sums are
-/// added to the f64 total (bounds the f32 rounding of long sums).
-const FLUSH_BLOCKS: usize = 16;
+/// added to the f64 total: the f32 rounding of a lane's sum grows with the number of
+/// terms in it, and the error bound is accumulated per group of this many blocks.
+const FLUSH_BLOCKS: usize = 4;
+
+/// A fast-path decision value and a bound on its distance from the f64 reference
+/// ([`RbfSvm::decision`]) of the same model and input.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundedDecision {
+    /// The fast path's decision value.
+    pub value: f64,
+    /// `|value - reference| <= error_bound` (infinite when nothing can be promised,
+    /// e.g. for a non-finite input).
+    pub error_bound: f64,
+}
+
+impl BoundedDecision {
+    /// Whether `value > threshold` is certain to be the reference's answer too.
+    ///
+    /// ```
+    /// use feasibility_svm::BoundedDecision;
+    /// let d = BoundedDecision { value: 0.5, error_bound: 0.1 };
+    /// assert!(d.decides(0.0) && !d.decides(0.45));
+    /// ```
+    pub fn decides(&self, threshold: f64) -> bool {
+        (self.value - threshold).abs() > self.error_bound
+    }
+}
 
 /// The fast f32 path: scaler, `gamma` and support vectors folded together, stored
-/// struct-of-arrays in blocks of [`LANES`].
+/// struct-of-arrays in blocks of [`LANES`], with a rigorous bound on its distance
+/// from the f64 reference so that a caller can tell when the sign is certain.
 ///
 /// With `z' = sqrt(gamma log2 e) (x - mean) / scale` and `s'_i` scaled the same way,
 /// `exp(-gamma |z - s_i|^2) = 2^(2 z'.s'_i - |s'_i|^2 - |z'|^2)`: per support vector
 /// one dot product (`dim` multiply-adds) and one exponential.
+///
+/// Error bound: the exponent `t_i` is a sum of `dim + 2` f32 terms whose magnitudes
+/// are bounded by `(|z'| + |s'_i|)^2`, so its absolute error is at most
+/// `gamma_{dim+4} (|z'| + S)^2` plus the rounding of `z'` and `s'` (`S`: the largest
+/// `|s'_i|` of a group of support vectors, which are sorted by norm so that a group's
+/// `S` is tight). An absolute error `dt` in the exponent is a relative error
+/// `2^dt - 1` of the kernel; with the polynomial's [`EXP2_REL_ERROR`] and the f32
+/// rounding of the products and lane sums, each term's error is a known fraction of
+/// `|coef_i| k_i`, and `sum |coef_i| k_i` is summed beside the decision value.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FastRbf {
     dim: usize,
@@ -286,6 +342,10 @@ pub struct FastRbf {
     in_scale: Vec<f32>,
     /// `mean_k`.
     in_mean: Vec<f32>,
+    /// Per group of [`FLUSH_BLOCKS`] blocks: the largest `|s'_i|` in it (rounded up).
+    group_norm: Vec<f64>,
+    /// `sum |coef_i|` (f32 coefficients).
+    l1: f64,
 }
 
 impl FastRbf {
@@ -302,26 +362,36 @@ impl FastRbf {
         }
         let s = (svm.gamma() * std::f64::consts::LOG2_E).sqrt();
         let n = svm.n_sv();
+        // Scaled f32 support vectors, sorted by norm (ties by index: deterministic).
+        let rows: Vec<(Vec<f32>, f64, f32)> = svm
+            .support_vectors()
+            .chunks_exact(dim)
+            .zip(svm.coef())
+            .map(|(row, c)| {
+                let scaled: Vec<f32> = row.iter().map(|v| (v * s) as f32).collect();
+                let sq: f64 = scaled.iter().map(|v| f64::from(*v) * f64::from(*v)).sum();
+                (scaled, sq, *c as f32)
+            })
+            .collect();
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| rows[a].1.total_cmp(&rows[b].1).then(a.cmp(&b)));
         let blocks = n.div_ceil(LANES).max(1);
         let stride = (dim + 1) * LANES;
         let mut sv = vec![0.0f32; blocks * stride];
         let mut coef = vec![0.0f32; blocks * LANES];
-        for (i, (row, c)) in svm
-            .support_vectors()
-            .chunks_exact(dim)
-            .zip(svm.coef())
-            .enumerate()
-        {
+        let mut group_norm = vec![0.0f64; blocks.div_ceil(FLUSH_BLOCKS)];
+        for (i, &src) in order.iter().enumerate() {
+            let (row, sq, c) = &rows[src];
             let (b, l) = (i / LANES, i % LANES);
-            let mut sq = 0.0f64;
             for (k, v) in row.iter().enumerate() {
-                let scaled = (v * s) as f32;
-                sv[b * stride + k * LANES + l] = scaled;
-                sq += f64::from(scaled) * f64::from(scaled);
+                sv[b * stride + k * LANES + l] = *v;
             }
-            sv[b * stride + dim * LANES + l] = -sq as f32;
-            coef[i] = *c as f32;
+            sv[b * stride + dim * LANES + l] = -*sq as f32;
+            coef[i] = *c;
+            let g = &mut group_norm[b / FLUSH_BLOCKS];
+            *g = g.max(sq.sqrt() * (1.0 + 1e-12));
         }
+        let l1 = coef.iter().map(|c| f64::from(c.abs())).sum();
         Ok(Self {
             dim,
             blocks,
@@ -330,6 +400,8 @@ impl FastRbf {
             bias: svm.bias(),
             in_scale: scaler.scale.iter().map(|sc| (s / sc) as f32).collect(),
             in_mean: scaler.mean.iter().map(|m| *m as f32).collect(),
+            group_norm,
+            l1,
         })
     }
 
@@ -344,50 +416,76 @@ impl FastRbf {
     }
 
     /// Decision value of an *unscaled* encoded input `x` (length `dim`). Kernel
-    /// terms and short sums in f32, the total in f64.
-    ///
-    /// The lane loops are compiled twice: for the baseline target and for the
-    /// widest vector instructions the CPU reports at run time (AVX2 on x86-64,
-    /// chosen once by [`pulp::Arch`]); both do the same operations in the same
-    /// order, so they give the same result.
+    /// terms and short sums in f32, the total in f64 (see
+    /// [`FastRbf::decision_bounded`] for its error bound).
     ///
     /// # Panics
     /// When `x` is shorter than `dim`.
     pub fn decision(&self, x: &[f64]) -> f64 {
+        self.decision_bounded(x).value
+    }
+
+    /// Decision value of an *unscaled* encoded input `x` (length `dim`) and a bound
+    /// on its distance from the f64 reference path on the same input.
+    ///
+    /// The lane loops are compiled twice: for the baseline target and for the
+    /// widest vector instructions the CPU reports at run time (AVX-512 or AVX2 on
+    /// x86-64, chosen once by [`pulp::Arch`]); both do the same operations in the
+    /// same order (no fused multiply-adds), so they give the same sums.
+    ///
+    /// # Panics
+    /// When `x` is shorter than `dim`.
+    pub fn decision_bounded(&self, x: &[f64]) -> BoundedDecision {
         static ARCH: std::sync::LazyLock<pulp::Arch> = std::sync::LazyLock::new(pulp::Arch::new);
         ARCH.dispatch(Decide { rbf: self, x })
     }
 
-    /// [`FastRbf::decision`] on the baseline target only (no run-time choice of
-    /// vector instructions): for comparing the two.
+    /// [`FastRbf::decision_bounded`] on the baseline target only (no run-time
+    /// choice of vector instructions): for comparing the two.
     ///
     /// # Panics
     /// When `x` is shorter than `dim`.
-    pub fn decision_baseline(&self, x: &[f64]) -> f64 {
+    pub fn decision_baseline(&self, x: &[f64]) -> BoundedDecision {
         self.decision_lanes(x)
     }
 
-    /// The body of [`FastRbf::decision`], inlined into whichever target it is
-    /// compiled for.
+    /// The body of [`FastRbf::decision_bounded`], inlined into whichever target it
+    /// is compiled for.
     #[inline(always)]
-    fn decision_lanes(&self, x: &[f64]) -> f64 {
+    fn decision_lanes(&self, x: &[f64]) -> BoundedDecision {
         let dim = self.dim;
         let mut z2 = [0.0f32; crate::MAX_ENCODED_DIM];
         let mut zz = 0.0f32;
+        // |z'|^2 and the squared bound on the rounding of z' (f64, exact enough).
+        let (mut zn2, mut dz2) = (0.0f64, 0.0f64);
         for (k, xk) in x[..dim].iter().enumerate() {
             let z = ((*xk as f32) - self.in_mean[k]) * self.in_scale[k];
             zz += z * z;
             z2[k] = 2.0 * z;
+            let za = f64::from(z.abs());
+            zn2 += za * za;
+            // x, mean and scale rounded to f32, then a subtraction and a product.
+            let dz = U32
+                * (3.01 * za
+                    + 1.01
+                        * (xk.abs() + f64::from(self.in_mean[k].abs()))
+                        * f64::from(self.in_scale[k].abs()));
+            dz2 += dz * dz;
         }
         let z2 = &z2[..dim];
+        let (zn, dz, zzf) = (zn2.sqrt(), dz2.sqrt(), f64::from(zz));
+        let (g_sum, g_zz, g_acc) = (gamma_n(dim + 4), gamma_n(dim), gamma_n(FLUSH_BLOCKS + 1));
         let mut total = 0.0f64;
+        let (mut err, mut abs_total) = (0.0f64, 0.0f64);
         let stride = (dim + 1) * LANES;
-        for (group_sv, group_coef) in self
+        for ((group_sv, group_coef), &s) in self
             .sv
             .chunks(stride * FLUSH_BLOCKS)
             .zip(self.coef.chunks(LANES * FLUSH_BLOCKS))
+            .zip(&self.group_norm)
         {
             let mut acc = [0.0f32; LANES];
+            let mut abs = [0.0f32; LANES];
             for (block, coef) in group_sv
                 .chunks_exact(stride)
                 .zip(group_coef.chunks_exact(LANES))
@@ -403,31 +501,64 @@ impl FastRbf {
                         t[l] += col[l] * zk;
                     }
                 }
-                let e = exp2_lanes(&t);
+                let e = exp2_lanes_impl(&t);
                 let coef = as_lanes(coef);
                 for l in 0..LANES {
                     acc[l] += coef[l] * e[l];
                 }
+                for l in 0..LANES {
+                    abs[l] += coef[l].abs() * e[l];
+                }
             }
             total += acc.iter().map(|v| f64::from(*v)).sum::<f64>();
+            let a = abs.iter().map(|v| f64::from(*v)).sum::<f64>();
+            abs_total += a;
+            // Absolute error of the exponents of this group (see the type's docs).
+            let ds = dz + U32 * s;
+            let dt = g_sum * (s * s + zzf + 2.0 * zn * s)
+                + U32 * s * s
+                + g_zz * zzf
+                + (2.0 * (zn + s) + ds) * ds;
+            // 2^dt (1 + eps) - 1 <= y (1 + y) (1 + eps) + eps for y = dt ln 2 <= 0.1.
+            let y = dt * std::f64::consts::LN_2;
+            let rel = if y <= 0.1 {
+                y * (1.0 + y) * (1.0 + EXP2_REL_ERROR) + EXP2_REL_ERROR
+            } else {
+                f64::INFINITY
+            };
+            // Relative to the computed terms (k <= e / (1 - rel)), plus the products'
+            // and the lane sums' rounding.
+            err += a * (rel / (1.0 - rel) + g_acc);
         }
-        total + self.bias
+        // The f32 sum of |coef| e undercounts by at most g_acc (+ margin); clamped
+        // exponents (t < -125) are off by at most 2^-124 |coef|; the reference's own
+        // f64 rounding is far below 1e-9 of the sum.
+        let error_bound = err * (1.0 + 2.0 * g_acc) + 1e-9 * abs_total + self.l1 * 2f64.powi(-123);
+        let value = total + self.bias;
+        BoundedDecision {
+            value,
+            error_bound: if value.is_finite() && error_bound.is_finite() && zzf.is_finite() {
+                error_bound + 1e-15 * self.bias.abs()
+            } else {
+                f64::INFINITY
+            },
+        }
     }
 }
 
-/// [`FastRbf::decision`] as a [`pulp::WithSimd`] operation: a plain struct with an
-/// always-inlined body, so that the whole lane loop is compiled inside pulp's
-/// target-feature functions (a closure would stay a call to baseline code).
+/// [`FastRbf::decision_bounded`] as a [`pulp::WithSimd`] operation: a plain struct
+/// with an always-inlined body, so that the whole lane loop is compiled inside
+/// pulp's target-feature functions (a closure would stay a call to baseline code).
 struct Decide<'a> {
     rbf: &'a FastRbf,
     x: &'a [f64],
 }
 
 impl pulp::WithSimd for Decide<'_> {
-    type Output = f64;
+    type Output = BoundedDecision;
 
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) -> f64 {
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> BoundedDecision {
         self.rbf.decision_lanes(self.x)
     }
 }
@@ -445,11 +576,12 @@ mod tests {
     #[test]
     fn exp2_matches_std_to_f32_precision() {
         let mut worst = 0.0f64;
-        for i in 0..200_000 / LANES {
-            let d2: [f32; LANES] = std::array::from_fn(|l| (i * LANES + l) as f32 * 6e-4); // 0 .. 120
-            let got = exp2_neg_lanes(&d2);
+        for i in 0..2_000_000 / LANES {
+            // -125 .. 0.
+            let t: [f32; LANES] = std::array::from_fn(|l| -((i * LANES + l) as f32) * 6.25e-5);
+            let got = exp2_lanes(&t);
             for l in 0..LANES {
-                let want = 2f64.powf(-f64::from(d2[l]));
+                let want = 2f64.powf(f64::from(t[l]));
                 worst = worst.max(((f64::from(got[l]) - want) / want).abs());
             }
         }
@@ -488,16 +620,18 @@ mod tests {
         assert!(Scaler::fit(&x, 4).is_err());
     }
 
+    fn lcg(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
     #[test]
     fn fast_path_matches_reference() {
         // 37 pseudo-random support vectors in 3-D (not a multiple of LANES).
         let mut state = 12345u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        let mut next = || lcg(&mut state);
         let sv: Vec<f64> = (0..37 * 3).map(|_| next()).collect();
         let coef: Vec<f64> = (0..37).map(|_| 5.0 * next()).collect();
         let svm = RbfSvm::new(3, 0.7, sv, coef, 0.25).unwrap();
@@ -514,12 +648,83 @@ mod tests {
                 "{got} vs {want}"
             );
             // The run-time-dispatched vector code and the baseline agree closely
-            // (they may differ only where the compiler fuses a multiply-add).
-            let base = fast.decision_baseline(&x);
+            // (they differ only where a multiply-add is fused).
+            let base = fast.decision_baseline(&x).value;
             assert!(
                 (got - base).abs() < 1e-6 * (1.0 + want.abs()),
                 "{got} vs {base}"
             );
+        }
+    }
+
+    /// The error bound holds, on both compiled paths, for models whose terms
+    /// cancel by six orders of magnitude (as trained reachability models do), for
+    /// queries near and far from the support vectors, and it is not vacuous.
+    #[test]
+    fn error_bound_holds_and_is_tight_enough() {
+        let mut state = 99u64;
+        let dim = 7;
+        for (n, gamma, c_scale) in [(300usize, 0.09, 2048.0), (1000, 0.5, 100.0), (70, 2.0, 1.0)] {
+            let sv: Vec<f64> = (0..n * dim).map(|_| 2.0 * lcg(&mut state)).collect();
+            let coef: Vec<f64> = (0..n)
+                .map(|_| c_scale * if lcg(&mut state) > 0.0 { 1.0 } else { -1.0 })
+                .collect();
+            let svm = RbfSvm::new(dim, gamma, sv, coef, 3.0).unwrap();
+            let mean: Vec<f64> = (0..dim).map(|_| 0.3 * lcg(&mut state)).collect();
+            let scale: Vec<f64> = (0..dim).map(|_| 0.5 + lcg(&mut state).abs()).collect();
+            let scaler = Scaler::new(mean, scale).unwrap();
+            let fast = FastRbf::new(&svm, &scaler).unwrap();
+            let (mut worst_ratio, mut decided, mut worst_rel) = (0.0f64, 0, 0.0f64);
+            for q in 0..2000 {
+                let spread = [0.5, 2.0, 6.0][q % 3];
+                let x: Vec<f64> = (0..dim).map(|_| spread * lcg(&mut state)).collect();
+                let mut z = x.clone();
+                scaler.apply(&mut z);
+                let want = svm.decision(&z);
+                for got in [fast.decision_bounded(&x), fast.decision_baseline(&x)] {
+                    let diff = (got.value - want).abs();
+                    assert!(
+                        diff <= got.error_bound,
+                        "n {n}: {diff} > bound {}",
+                        got.error_bound
+                    );
+                    worst_ratio = worst_ratio.max(diff / got.error_bound);
+                    // A bound that says "certain" is never wrong about the sign.
+                    if got.decides(0.0) {
+                        assert_eq!(got.value > 0.0, want > 0.0);
+                    }
+                }
+                // Not vacuous: far below the sum of the terms' magnitudes.
+                let abs: f64 = svm
+                    .support_vectors()
+                    .chunks(dim)
+                    .zip(svm.coef())
+                    .map(|(s, c)| {
+                        let d2: f64 = s.iter().zip(&z).map(|(a, b)| (a - b) * (a - b)).sum();
+                        c.abs() * (-gamma * d2).exp()
+                    })
+                    .sum();
+                let b = fast.decision_bounded(&x);
+                // (Far from every support vector the bias's rounding dominates.)
+                if spread < 6.0 && abs > 1e-6 {
+                    worst_rel = worst_rel.max(b.error_bound / abs);
+                }
+                decided += usize::from(b.decides(0.0));
+            }
+            eprintln!(
+                "n {n}: worst |error| / bound {worst_ratio:.3}, bound / sum |terms| up to {worst_rel:.2e}, {decided} of 2000 decided"
+            );
+            assert!(
+                worst_rel < 1e-3,
+                "n {n}: bound up to {worst_rel} of the terms"
+            );
+            assert!(decided > 1000, "n {n}: only {decided} decided");
+        }
+        // Inputs the fast path cannot vouch for: an infinite bound.
+        let svm = RbfSvm::new(2, 1.0, vec![0.0, 0.0], vec![1.0], 0.0).unwrap();
+        let fast = FastRbf::new(&svm, &Scaler::new(vec![0.0; 2], vec![1.0; 2]).unwrap()).unwrap();
+        for x in [[f64::NAN, 0.0], [1e300, 0.0], [f64::INFINITY, 1.0]] {
+            assert!(!fast.decision_bounded(&x).decides(0.0), "{x:?}");
         }
     }
 

@@ -115,19 +115,28 @@ fn committed_models_fast_and_reference_paths_agree_on_every_label() {
         let p = ReachPredictor::from_json(&text).unwrap();
         assert_eq!(p.model().robot, robot);
         let mut state = 42;
-        let (mut feasible, mut worst) = (0, 0.0f64);
+        let (mut feasible, mut worst, mut slow) = (0, 0.0f64, 0);
         for _ in 0..5000 {
             let pose = random_pose(&mut state);
             let fast = p.decision(&pose);
             let reference = p.decision_reference(&pose);
             worst = worst.max((fast - reference).abs());
+            // The certified answer is the reference's on every pose.
+            let (pred, path) = p.predict_certified(&pose);
             assert_eq!(
-                fast > 0.0,
-                reference > 0.0,
+                pred.feasible,
+                reference > p.threshold(),
                 "{robot}: {fast} vs {reference}"
             );
+            assert_eq!(pred.feasible, p.predict(&pose).feasible);
+            slow += usize::from(path == AnswerPath::Reference);
             feasible += usize::from(reference > 0.0);
         }
+        eprintln!("{robot}: {slow} of 5000 answers needed the reference path");
+        assert!(
+            slow < 500,
+            "{robot}: {slow} of 5000 answers needed the reference path"
+        );
         // f32 kernel terms: the error scales with the sum of |coefficients| (large
         // terms of both signs cancel near the boundary).
         let l1: f64 = p.model().coefficients.iter().map(|c| c.abs()).sum();

@@ -4,6 +4,7 @@
 
 mod cache;
 pub mod dataset;
+pub mod edit;
 pub mod error;
 pub mod grid;
 pub mod metrics;
@@ -13,6 +14,7 @@ pub mod svc;
 pub mod synthetic;
 
 pub use dataset::Dataset;
+pub use edit::{Edited, correctly_classified, train_edited};
 pub use error::{Error, Result};
 pub use grid::{GridPoint, GridResult, GridSearch, SplitMix64, cross_validate, stratified_folds};
 pub use metrics::{Confusion, threshold_for_false_feasible_rate};
