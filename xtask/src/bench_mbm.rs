@@ -7,9 +7,15 @@
 //! whose start or every goal collides in our model are counted and skipped. Every path
 //! (raw and simplified) is re-checked independently: states interpolated ten times finer
 //! than the validator's resolution, each checked with the exact (parry) query.
+//!
+//! The planning validator (`--checker`): `clearance` (default) is
+//! `geom_gjk::ClearanceChecker`, which certifies segments by distance lower bounds
+//! (conservative advancement) and falls back to resolution steps only next to states
+//! the bounds cannot clear; `steps` is the `ArmChecker` with every resolution step
+//! checked, in bisection order. Both accept exactly the same states.
 
 use anyhow::{Context, Result, bail};
-use geom_gjk::{ArmChecker, CheckerOptions, CollisionWorld, RobotCollider};
+use geom_gjk::{ArmChecker, CheckerOptions, ClearanceChecker, CollisionWorld, RobotCollider};
 use indicatif::{ProgressBar, ProgressStyle};
 use kin_urdf::RobotModel;
 use motion_rrt::{RrtConnect, RrtConnectConfig, SimplifyConfig, path_length, simplify};
@@ -63,6 +69,50 @@ pub struct Args {
     /// Skip the independent fine re-check of the paths.
     #[arg(long)]
     pub no_fine_check: bool,
+    /// The planning validator: `clearance` (distance bounds, segments certified by
+    /// conservative advancement) or `steps` (every resolution step checked, bisection
+    /// order).
+    #[arg(long, value_enum, default_value_t = CheckerKind::Clearance)]
+    pub checker: CheckerKind,
+}
+
+/// The planning validator of `bench-mbm`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CheckerKind {
+    /// `geom_gjk::ClearanceChecker`.
+    Clearance,
+    /// `geom_gjk::ArmChecker`, states in bisection order.
+    Steps,
+}
+
+/// Either planning validator.
+enum Planning<'a> {
+    Clearance(Box<ClearanceChecker>),
+    Steps(Bisecting<'a>),
+}
+
+impl StateValidator for Planning<'_> {
+    fn dof(&self) -> usize {
+        match self {
+            Planning::Clearance(c) => c.dof(),
+            Planning::Steps(c) => c.dof(),
+        }
+    }
+    fn is_valid(&self, q: &[f64]) -> bool {
+        match self {
+            Planning::Clearance(c) => c.is_valid(q),
+            Planning::Steps(c) => c.is_valid(q),
+        }
+    }
+}
+
+impl MotionValidator for Planning<'_> {
+    fn check_motion(&self, a: &[f64], b: &[f64]) -> MotionCheck {
+        match self {
+            Planning::Clearance(c) => c.check_motion(a, b),
+            Planning::Steps(c) => c.check_motion(a, b),
+        }
+    }
 }
 
 /// Finger opening of the benchmark's Panda (m from the hand centre, each finger).
@@ -345,14 +395,19 @@ fn bench_file(
             .with_resolution(args.resolution)
             .with_padding(padding);
         let checker = ArmChecker::new(&world, id, options)?;
-        let planning = Bisecting { checker: &checker };
+        let planning = match args.checker {
+            CheckerKind::Clearance => {
+                Planning::Clearance(Box::new(ClearanceChecker::from_checker(&checker)))
+            }
+            CheckerKind::Steps => Planning::Steps(Bisecting { checker: &checker }),
+        };
         // The independent re-check: no padding, a tenth of the resolution.
         let fine = ArmChecker::new(
             &world,
             id,
             CheckerOptions::default().with_resolution(args.resolution / 10.0),
         )?;
-        if !checker.is_valid(&p.start) || !p.goals.iter().any(|g| checker.is_valid(g)) {
+        if !planning.is_valid(&p.start) || !p.goals.iter().any(|g| planning.is_valid(g)) {
             continue;
         }
         valid += 1;

@@ -555,6 +555,33 @@ impl ArmChecker {
         })
     }
 
+    /// Per part: its link, its origin in the link frame, its shape, whether it moves.
+    pub(crate) fn parts_view(&self) -> Vec<(usize, Pose, &tamp_core::Shape, bool)> {
+        self.parts
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                (
+                    p.link,
+                    p.origin,
+                    p.collider.shape(),
+                    self.moving.contains(&(i as u32)),
+                )
+            })
+            .collect()
+    }
+    /// Every environment item's shape and pose in the arm's base frame.
+    pub(crate) fn env_view(&self) -> Vec<(&tamp_core::Shape, Pose)> {
+        self.env
+            .iter()
+            .map(|e| (e.collider.shape(), e.pose))
+            .collect()
+    }
+    /// The checked self pairs (part indices).
+    pub(crate) fn self_pairs_view(&self) -> &[(u32, u32)] {
+        &self.self_pairs
+    }
+
     /// The arm's collision model.
     pub fn robot(&self) -> &Arc<RobotCollider> {
         &self.robot

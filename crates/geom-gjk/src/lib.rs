@@ -2,6 +2,7 @@
 #![warn(missing_docs)]
 
 pub mod checker;
+pub mod clearance;
 pub mod collider;
 pub mod error;
 pub mod robot;
@@ -12,6 +13,7 @@ pub mod world;
 pub use checker::{
     ArmChecker, CheckerOptions, CollisionPair, DEFAULT_RESOLUTION, EnvSource, PartSource,
 };
+pub use clearance::{Clearance, ClearanceChecker};
 pub use collider::{COLLISION_TOLERANCE, Collider, FAST_PATH_EPSILON};
 pub use error::{Error, Result};
 pub use robot::{RobotCollider, RobotPart};

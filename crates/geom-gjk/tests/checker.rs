@@ -5,7 +5,7 @@
 mod common;
 
 use common::{Chain6, chain6_robot, random_q};
-use geom_gjk::{ArmChecker, CheckerOptions, CollisionWorld, RobotId};
+use geom_gjk::{ArmChecker, CheckerOptions, ClearanceChecker, CollisionWorld, RobotId};
 use nalgebra::Vector3;
 use rand_pcg::Pcg64;
 use tamp_core::rand::SeedableRng;
@@ -341,4 +341,137 @@ fn self_collision_honours_the_allowed_pairs() {
     // adjacent links touch at every joint: allowed, so the straight arm is free
     assert!(c.first_collision(&[0.0; 6]).expect("check").is_none());
     assert!(c.num_self_pairs() > 0);
+}
+
+/// The cluttered world with a box carried in arm `a`'s hand.
+fn cluttered_world_carrying() -> (CollisionWorld, RobotId) {
+    let (mut w, a, _) = cluttered_world();
+    let held = w
+        .add_movable(
+            "held",
+            &Shape::Box {
+                half_extents: Vector3::new(0.03, 0.02, 0.04),
+            },
+            Pose::identity(),
+        )
+        .expect("held");
+    w.attach(held, a, "hand", Pose::translation(0.0, 0.0, 0.06), &[])
+        .expect("attach");
+    (w, a)
+}
+
+#[test]
+fn clearance_bounds_are_lower_bounds_of_the_exact_distance() {
+    let (w, a) = cluttered_world_carrying();
+    let exact = ArmChecker::new(&w, a, CheckerOptions::default()).expect("checker");
+    let c = ClearanceChecker::from_checker(&exact);
+    let mut rng = Pcg64::seed_from_u64(11);
+    let (mut gaps, mut free) = (Vec::new(), 0);
+    for _ in 0..2000 {
+        let q = random_q(&mut rng, 6);
+        let b = c.clearance_bounds(&q).expect("bounds");
+        let bound = b.env.min(b.own);
+        let d = exact.min_distance(&q).expect("distance");
+        assert!(
+            bound <= d + 1e-9,
+            "bound {bound} above the exact distance {d} at {q:?}"
+        );
+        if d > 0.0 {
+            free += 1;
+            gaps.push(d - bound);
+        }
+    }
+    assert!(free > 200, "free states {free}");
+    // the covers are tight: the bound is close to the exact distance
+    gaps.sort_by(f64::total_cmp);
+    let median = gaps[gaps.len() / 2];
+    assert!(median < 0.01, "median looseness {median} m");
+}
+
+#[test]
+fn clearance_checker_accepts_the_states_of_the_exact_checker() {
+    let (w, a) = cluttered_world_carrying();
+    for padding in [0.0, 0.01] {
+        let exact = ArmChecker::new(&w, a, CheckerOptions::default().with_padding(padding))
+            .expect("checker");
+        let c = ClearanceChecker::from_checker(&exact);
+        let mut rng = Pcg64::seed_from_u64(12);
+        let mut valid = 0;
+        for _ in 0..3000 {
+            let q = random_q(&mut rng, 6);
+            let v = c.is_valid(&q);
+            assert_eq!(v, exact.is_valid(&q), "the checkers disagree at {q:?}");
+            valid += usize::from(v);
+        }
+        assert!(valid > 300, "valid states {valid}");
+    }
+}
+
+#[test]
+fn clearance_certified_segments_are_free_at_fine_resolution() {
+    let (w, a) = cluttered_world_carrying();
+    let exact = ArmChecker::new(&w, a, CheckerOptions::default()).expect("checker");
+    let steps = ArmChecker::new(
+        &w,
+        a,
+        CheckerOptions::default()
+            .with_padding(0.0025)
+            .with_resolution(0.005),
+    )
+    .expect("checker");
+    let c = ClearanceChecker::from_checker(&steps);
+    let mut rng = Pcg64::seed_from_u64(13);
+    let (mut certified, mut agree, mut tried) = (0, 0, 0);
+    while tried < 400 {
+        let qa = random_q(&mut rng, 6);
+        if !c.is_valid(&qa) {
+            continue;
+        }
+        // segments of every length, up to the whole joint range
+        let scale = [0.05, 0.3, 1.0][tried % 3];
+        let qb: Vec<f64> = qa
+            .iter()
+            .zip(random_q(&mut rng, 6))
+            .map(|(x, y)| (x + scale * (y - x)).clamp(-3.0, 3.0))
+            .collect();
+        tried += 1;
+        let ok = c.check_motion(&qa, &qb).is_valid();
+        agree += usize::from(ok == steps.check_motion(&qa, &qb).is_valid());
+        if !ok {
+            continue;
+        }
+        certified += 1;
+        let n = 20 * steps.motion_steps(&qa, &qb);
+        for i in 0..=n {
+            let t = i as f64 / n as f64;
+            let q: Vec<f64> = qa.iter().zip(&qb).map(|(x, y)| x + t * (y - x)).collect();
+            assert!(
+                !exact.collides(&q).expect("check"),
+                "certified segment {qa:?} -> {qb:?} collides at t = {t}"
+            );
+        }
+    }
+    assert!(certified > 100, "certified {certified} of {tried}");
+    // it decides like the step checker on nearly every segment
+    assert!(
+        agree as f64 > 0.9 * tried as f64,
+        "agree on {agree} of {tried}"
+    );
+}
+
+#[test]
+fn clearance_checker_rejects_bad_input() {
+    let (w, a) = cluttered_world_carrying();
+    let c = ClearanceChecker::new(&w, a, CheckerOptions::default()).expect("checker");
+    assert!(c.clearance_bounds(&[0.0; 5]).is_err());
+    assert!(c.clearance_bounds(&[f64::NAN; 6]).is_err());
+    assert!(!c.is_valid(&[f64::NAN; 6]));
+    assert!(!c.is_valid(&[0.0; 7]));
+    assert!(
+        !c.is_valid(&[3.5, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        "beyond the limits"
+    );
+    let q = [0.0, 0.5, 0.5, 0.0, 0.3, 0.0];
+    assert!(!c.check_motion(&q, &[0.0; 5]).is_valid());
+    assert!(!c.check_motion(&q, &[f64::INFINITY; 6]).is_valid());
 }

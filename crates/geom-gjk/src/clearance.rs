@@ -1,0 +1,970 @@
+//! A clearance-bounded arm checker: segments certified by conservative advancement
+//! instead of one state per resolution step.
+//!
+//! A [`ClearanceChecker`] is built from an [`ArmChecker`] (the same snapshot: parts,
+//! environment, self pairs, padding, resolution). At a configuration it computes
+//! **lower bounds** of distance, one per link of the arm against the environment and
+//! one per checked pair of links:
+//!
+//! - the arm's primitives are covered by spheres (a sphere is itself; a capsule or a
+//!   cylinder gets centres at most half its radius apart, each of radius
+//!   `sqrt(r^2 + (s/2)^2)`, at most 3.1 % larger than `r`; a box a grid of near-cubic
+//!   cells; a hull its bounding sphere), so the spheres contain every primitive;
+//! - environment items are exact: the distance from a point to a sphere, box, capsule
+//!   or cylinder in closed form (a convex hull: its bounding sphere);
+//! - self pairs: capsule-capsule segment distance where both primitives are spheres,
+//!   capsules or cylinders (a cylinder inside its capsule), covering spheres otherwise.
+//!
+//! A state is valid when it is within the joint limits and every bound exceeds the
+//! padding; where a bound does not, the [`ArmChecker`] decides (exactly, in the same
+//! model), so both checkers accept the same states.
+//!
+//! **Segments.** On the straight joint-space segment from `a` to `b`, joint `j` moves a
+//! point of link `l` at most `|b_j - a_j| c_jl` far, where `c_jl` bounds the point's
+//! distance from the joint's axis over all configurations (1 for a prismatic joint);
+//! `D_l = sum_j |b_j - a_j| c_jl`. If the link's bounds at the two ends satisfy
+//! `d_l(a) + d_l(b) > D_l`, no point of the link reaches the environment anywhere on the
+//! segment: at any instant it is within `s` of where it was at `a` and within
+//! `D_l - s` of where it is at `b`. For a pair of links only the joints that move one
+//! of them but not the other change their distance, so the pair's `D` sums those. A
+//! segment not certified so is split at its midpoint, which must be valid, breadth
+//! first (the coarse midpoints of the whole segment before the finer ones). Next to a
+//! state that only the exact check clears, the piece is checked as
+//! [`ArmChecker::check_motion`] does: a state every resolution step, each valid with the
+//! padding. Bounds are computed only as far as the piece needs them (half its `D`),
+//! which keeps the fine levels cheap. In open space a segment is certified by a few
+//! states instead of one per resolution step.
+
+use crate::checker::ArmChecker;
+use crate::collider::{FAST_PATH_EPSILON, point_segment_dist, segment_segment_dist};
+use crate::{Error, Result};
+use nalgebra::{Matrix3, Vector3};
+use std::cell::RefCell;
+use std::collections::VecDeque;
+use std::sync::Arc;
+use tamp_core::{Kinematics, MotionCheck, MotionValidator, Pose, Shape, StateValidator};
+
+/// An environment item with an exact point distance.
+#[derive(Debug, Clone, Copy)]
+enum EnvShape {
+    Sphere {
+        c: Vector3<f64>,
+        r: f64,
+    },
+    /// Box: centre, rotation (columns = box axes), half extents.
+    Box {
+        c: Vector3<f64>,
+        rot: Matrix3<f64>,
+        half: Vector3<f64>,
+    },
+    Capsule {
+        a: Vector3<f64>,
+        b: Vector3<f64>,
+        r: f64,
+    },
+    /// Cylinder: centre, unit axis, radius, half length.
+    Cylinder {
+        c: Vector3<f64>,
+        axis: Vector3<f64>,
+        r: f64,
+        h: f64,
+    },
+}
+
+impl EnvShape {
+    /// Squared distance from the point `p` to the shape's core (the shape less its
+    /// [`EnvShape::inflation`]; 0 inside).
+    #[inline]
+    fn core_dist2(&self, p: &Vector3<f64>) -> f64 {
+        match self {
+            EnvShape::Sphere { c, .. } => (p - c).norm_squared(),
+            EnvShape::Box { c, rot, half } => {
+                let l = rot.tr_mul(&(p - c));
+                let dx = (l.x.abs() - half.x).max(0.0);
+                let dy = (l.y.abs() - half.y).max(0.0);
+                let dz = (l.z.abs() - half.z).max(0.0);
+                dx * dx + dy * dy + dz * dz
+            }
+            EnvShape::Capsule { a, b, .. } => {
+                let d = point_segment_dist(p, a, b);
+                d * d
+            }
+            EnvShape::Cylinder { c, axis, r, h } => {
+                let d = p - c;
+                let z = d.dot(axis);
+                let rho = (d.norm_squared() - z * z).max(0.0).sqrt();
+                let dr = (rho - r).max(0.0);
+                let dz = (z.abs() - h).max(0.0);
+                dr * dr + dz * dz
+            }
+        }
+    }
+
+    /// How far the shape extends beyond its core.
+    #[inline]
+    fn inflation(&self) -> f64 {
+        match self {
+            EnvShape::Sphere { r, .. } | EnvShape::Capsule { r, .. } => *r,
+            EnvShape::Box { .. } | EnvShape::Cylinder { .. } => 0.0,
+        }
+    }
+
+    /// Distance from the point `p` to the shape (negative inside spheres and capsules,
+    /// 0 inside boxes and cylinders: a lower bound of the distance in every case).
+    #[cfg(test)]
+    fn point_dist(&self, p: &Vector3<f64>) -> f64 {
+        self.core_dist2(p).sqrt() - self.inflation()
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct EnvItem {
+    shape: EnvShape,
+    inflation: f64,
+}
+
+/// A segment (end points in a link frame) and a radius: a capsule.
+type Segment = (Vector3<f64>, Vector3<f64>, f64);
+
+/// One link's covering spheres (link frame) with a sphere around them.
+#[derive(Debug, Clone)]
+struct LinkCover {
+    link: usize,
+    /// Range into the sphere arrays.
+    start: usize,
+    end: usize,
+    center: Vector3<f64>,
+    radius: f64,
+    /// Whether the link moves (checked against the environment).
+    moving: bool,
+}
+
+/// Covering spheres of `shape` in its own frame.
+fn cover(shape: &Shape) -> Vec<(Vector3<f64>, f64)> {
+    // centres along z from -l to l spaced at most r/2: radius sqrt(r^2 + (s/2)^2)
+    let along = |l: f64, r: f64, ends_inside: bool| -> Vec<(Vector3<f64>, f64)> {
+        if l <= 0.0 {
+            return vec![(Vector3::zeros(), r)];
+        }
+        if ends_inside {
+            // a cylinder: n slabs of thickness s, a sphere at each slab's centre
+            let n = ((2.0 * l / (0.5 * r)).ceil() as usize).max(1);
+            let s = 2.0 * l / n as f64;
+            let rr = (r * r + 0.25 * s * s).sqrt();
+            (0..n)
+                .map(|i| (Vector3::new(0.0, 0.0, -l + (i as f64 + 0.5) * s), rr))
+                .collect()
+        } else {
+            // a capsule: centres on the segment's end points and between
+            let n = ((2.0 * l / (0.5 * r)).ceil() as usize).max(1);
+            let s = 2.0 * l / n as f64;
+            let rr = (r * r + 0.25 * s * s).sqrt();
+            (0..=n)
+                .map(|i| (Vector3::new(0.0, 0.0, -l + i as f64 * s), rr))
+                .collect()
+        }
+    };
+    match shape {
+        Shape::Sphere { radius } => vec![(Vector3::zeros(), *radius)],
+        Shape::Capsule {
+            half_length,
+            radius,
+        } => along(*half_length, *radius, false),
+        Shape::Cylinder {
+            half_length,
+            radius,
+        } => along(*half_length, *radius, true),
+        Shape::Box { half_extents: h } => {
+            // near-cubic cells no larger than the smallest half extent, at most 6 a side
+            let m = h.min();
+            let k = h.map(|x| ((2.0 * x / m).ceil() as usize).clamp(1, 6));
+            let cell = Vector3::new(h.x / k.x as f64, h.y / k.y as f64, h.z / k.z as f64);
+            let r = cell.norm();
+            let mut out = Vec::with_capacity(k.x * k.y * k.z);
+            for i in 0..k.x {
+                for j in 0..k.y {
+                    for l in 0..k.z {
+                        out.push((
+                            Vector3::new(
+                                -h.x + (2 * i + 1) as f64 * cell.x,
+                                -h.y + (2 * j + 1) as f64 * cell.y,
+                                -h.z + (2 * l + 1) as f64 * cell.z,
+                            ),
+                            r,
+                        ));
+                    }
+                }
+            }
+            out
+        }
+        Shape::Convex { .. } => vec![(Vector3::zeros(), shape.bounding_radius())],
+    }
+}
+
+fn env_shape(shape: &Shape, pose: &Pose) -> EnvShape {
+    let c = pose.translation.vector;
+    let z = pose.rotation * Vector3::z();
+    match shape {
+        Shape::Sphere { radius } => EnvShape::Sphere { c, r: *radius },
+        Shape::Box { half_extents } => EnvShape::Box {
+            c,
+            rot: pose.rotation.to_rotation_matrix().into_inner(),
+            half: *half_extents,
+        },
+        Shape::Capsule {
+            half_length,
+            radius,
+        } => EnvShape::Capsule {
+            a: c - z * *half_length,
+            b: c + z * *half_length,
+            r: *radius,
+        },
+        Shape::Cylinder {
+            half_length,
+            radius,
+        } => EnvShape::Cylinder {
+            c,
+            axis: z,
+            r: *radius,
+            h: *half_length,
+        },
+        Shape::Convex { .. } => EnvShape::Sphere {
+            c,
+            r: shape.bounding_radius(),
+        },
+    }
+}
+
+#[derive(Default)]
+struct Scratch {
+    poses: Vec<Pose>,
+    /// Sphere centres in the arm's base frame, valid where `placed[link cover]` is the
+    /// current generation.
+    cx: Vec<f64>,
+    cy: Vec<f64>,
+    cz: Vec<f64>,
+    /// Link cover spheres in the base frame.
+    lc: Vec<Vector3<f64>>,
+    placed: Vec<u64>,
+    generation: u64,
+    rot: Vec<Matrix3<f64>>,
+    /// Per checked state of a segment: its bounds (`num_bounds` values each).
+    arena: Vec<f64>,
+    /// Intervals `(t0, t1, state at t0, state at t1)` (offsets into `arena`).
+    queue: VecDeque<(f64, f64, usize, usize)>,
+    /// Per bound: the displacement bound of the whole segment, and the cap.
+    travel: Vec<f64>,
+    caps: Vec<f64>,
+    q: Vec<f64>,
+}
+
+thread_local! {
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
+}
+
+fn with_scratch<R>(f: impl FnOnce(&mut Scratch) -> R) -> R {
+    SCRATCH.with(|s| match s.try_borrow_mut() {
+        Ok(mut g) => f(&mut g),
+        Err(_) => f(&mut Scratch::default()),
+    })
+}
+
+/// Shortest piece of a segment (fraction of it) the certification splits down to.
+const MIN_PIECE: f64 = 1.0 / (1u64 << 40) as f64;
+
+/// Lower bounds of distance at one configuration (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clearance {
+    /// From the arm and what it carries to the environment.
+    pub env: f64,
+    /// Between the arm's checked self pairs.
+    pub own: f64,
+}
+
+/// The arm check of an [`ArmChecker`]'s snapshot by distance lower bounds, with
+/// segments certified by conservative advancement (see the module docs). A
+/// [`StateValidator`] and a [`MotionValidator`], `Send + Sync`.
+///
+/// ```
+/// use geom_gjk::{CheckerOptions, ClearanceChecker, CollisionWorld, RobotCollider};
+/// use nalgebra::{Isometry3, Vector3};
+/// use std::sync::Arc;
+/// use tamp_core::testing::TwoLinkArm;
+/// use tamp_core::{LinkShape, MotionValidator, RobotGeometry, Shape, StateValidator};
+///
+/// // A planar two-link arm (links along x, 1 m each), a capsule on each link.
+/// let along_x = |x: f64| {
+///     Isometry3::new(Vector3::new(x, 0.0, 0.0), Vector3::y() * std::f64::consts::FRAC_PI_2)
+/// };
+/// let capsule = Shape::Capsule { half_length: 0.4, radius: 0.05 };
+/// let geometry = RobotGeometry {
+///     link_names: ["base", "link1", "link2", "tip"].map(String::from).to_vec(),
+///     shapes: vec![
+///         LinkShape { link: 1, origin: along_x(0.5), shape: capsule.clone() },
+///         LinkShape { link: 2, origin: along_x(0.5), shape: capsule },
+///     ],
+///     allowed: Default::default(),
+/// };
+/// let arm = TwoLinkArm::default();
+/// let robot = Arc::new(RobotCollider::from_kinematics(arm, &geometry).unwrap());
+/// let mut world = CollisionWorld::new();
+/// let post = Shape::Cylinder { half_length: 0.5, radius: 0.1 };
+/// world.add_static("post", &post, Isometry3::translation(1.5, 0.0, 0.0)).unwrap();
+/// let id = world.add_robot("arm", robot, Isometry3::identity(), &[1.5, 0.0]).unwrap();
+///
+/// let checker = ClearanceChecker::new(&world, id, CheckerOptions::default()).unwrap();
+/// assert!(!checker.is_valid(&[0.0, 0.0]));
+/// assert!(checker.is_valid(&[1.5, 0.0]));
+/// // the straight motion sweeps the arm through the post; the short one does not
+/// assert!(!checker.check_motion(&[1.5, 0.0], &[-1.5, 0.0]).is_valid());
+/// assert!(checker.check_motion(&[1.5, 0.0], &[2.5, 0.0]).is_valid());
+/// ```
+#[derive(Clone)]
+pub struct ClearanceChecker {
+    kin: Arc<dyn Kinematics>,
+    links: Vec<LinkCover>,
+    /// Covering spheres in link frames, grouped by link cover.
+    sphere_local: Vec<Vector3<f64>>,
+    sphere_r: Vec<f64>,
+    /// Per part: the range of its spheres.
+    part_spheres: Vec<(u32, u32)>,
+    /// Per part: its link cover and, for spheres and capsules (a cylinder: the capsule
+    /// around it), its core segment in the link frame and radius, used for self pairs.
+    part_segments: Vec<(u32, Option<Segment>)>,
+    env: Vec<EnvItem>,
+    /// Self pairs grouped by link cover pair: `(cover a, cover b, start, end)` into
+    /// `self_pairs` (part indices).
+    link_pairs: Vec<(u32, u32, u32, u32)>,
+    self_pairs: Vec<(u32, u32)>,
+    /// Per bound (one per link cover against the environment, then one per link pair),
+    /// per joint: how far a unit motion of the joint can move the bound's points
+    /// (relative to each other for a link pair). Row-major, `dof` columns.
+    coef: Vec<f64>,
+    blocked: bool,
+    padding: f64,
+    /// The exact check, for states the bounds cannot clear.
+    exact: ArmChecker,
+}
+
+impl std::fmt::Debug for ClearanceChecker {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ClearanceChecker")
+            .field("spheres", &self.sphere_r.len())
+            .field("env", &self.env.len())
+            .field("self_pairs", &self.self_pairs.len())
+            .field("blocked", &self.blocked)
+            .finish()
+    }
+}
+
+impl ClearanceChecker {
+    /// A snapshot of `world` around `robot` (see [`ArmChecker::new`]).
+    pub fn new(
+        world: &crate::CollisionWorld,
+        robot: crate::RobotId,
+        options: crate::CheckerOptions,
+    ) -> Result<Self> {
+        Ok(Self::from_checker(&ArmChecker::new(world, robot, options)?))
+    }
+
+    /// The same snapshot, padding and resolution as `checker`.
+    pub fn from_checker(checker: &ArmChecker) -> Self {
+        let model = checker.robot();
+        let kin = Arc::clone(model.kinematics());
+        let dof = kin.dof();
+        let parts = checker.parts_view();
+        let mut by_link: Vec<usize> = parts.iter().map(|p| p.0).collect();
+        by_link.sort_unstable();
+        by_link.dedup();
+        let (mut sphere_local, mut sphere_r) = (Vec::new(), Vec::new());
+        let mut part_cover = vec![0u32; parts.len()];
+        let mut part_spheres = vec![(0u32, 0u32); parts.len()];
+        let mut part_segments = vec![(0u32, None); parts.len()];
+        let mut links = Vec::new();
+        for &l in &by_link {
+            let start = sphere_local.len();
+            let mut moving = false;
+            for (i, (link, origin, shape, m)) in parts.iter().enumerate() {
+                if *link != l {
+                    continue;
+                }
+                moving |= *m;
+                let s0 = sphere_local.len();
+                for (c, r) in cover(shape) {
+                    sphere_local.push((origin * nalgebra::Point3::from(c)).coords);
+                    sphere_r.push(r);
+                }
+                part_cover[i] = links.len() as u32;
+                part_spheres[i] = (s0 as u32, sphere_local.len() as u32);
+                let seg = match shape {
+                    Shape::Sphere { radius } => Some((0.0, *radius)),
+                    Shape::Capsule {
+                        half_length,
+                        radius,
+                    }
+                    | Shape::Cylinder {
+                        half_length,
+                        radius,
+                    } => Some((*half_length, *radius)),
+                    _ => None,
+                };
+                part_segments[i] = (
+                    links.len() as u32,
+                    seg.map(|(h, r)| {
+                        let end = |z: f64| (origin * nalgebra::Point3::new(0.0, 0.0, z)).coords;
+                        (end(-h), end(h), r)
+                    }),
+                );
+            }
+            let end = sphere_local.len();
+            let (mut lo, mut hi) = (
+                Vector3::repeat(f64::INFINITY),
+                -Vector3::repeat(f64::INFINITY),
+            );
+            for c in &sphere_local[start..end] {
+                lo = lo.inf(c);
+                hi = hi.sup(c);
+            }
+            let center = if end > start {
+                (lo + hi) / 2.0
+            } else {
+                Vector3::zeros()
+            };
+            let radius = (start..end)
+                .map(|k| (sphere_local[k] - center).norm() + sphere_r[k])
+                .fold(0.0, f64::max);
+            links.push(LinkCover {
+                link: l,
+                start,
+                end,
+                center,
+                radius,
+                moving,
+            });
+        }
+        let env = checker
+            .env_view()
+            .into_iter()
+            .map(|(shape, pose)| {
+                let shape = env_shape(shape, &pose);
+                EnvItem {
+                    inflation: shape.inflation(),
+                    shape,
+                }
+            })
+            .collect();
+        let mut keyed: Vec<((u32, u32), (u32, u32))> = checker
+            .self_pairs_view()
+            .iter()
+            .map(|&(i, k)| {
+                let (a, b) = (part_cover[i as usize], part_cover[k as usize]);
+                ((a.min(b), a.max(b)), (i, k))
+            })
+            .collect();
+        keyed.sort_unstable();
+        let self_pairs: Vec<(u32, u32)> = keyed.iter().map(|x| x.1).collect();
+        let mut link_pairs = Vec::new();
+        let mut i = 0;
+        while i < keyed.len() {
+            let mut j = i;
+            while j < keyed.len() && keyed[j].0 == keyed[i].0 {
+                j += 1;
+            }
+            link_pairs.push((keyed[i].0.0, keyed[i].0.1, i as u32, j as u32));
+            i = j;
+        }
+        // How far joint j can move a point of link cover l (0: it does not move it).
+        let link_coef = |l: &LinkCover, j: usize| -> f64 {
+            match model.chain_distance(j, l.link) {
+                None => 0.0,
+                Some(_) if model.is_prismatic(j) => 1.0,
+                Some(d) => {
+                    d + (l.start..l.end)
+                        .map(|k| sphere_local[k].norm() + sphere_r[k])
+                        .fold(0.0, f64::max)
+                }
+            }
+        };
+        let mut coef = Vec::with_capacity((links.len() + link_pairs.len()) * dof);
+        for l in &links {
+            coef.extend((0..dof).map(|j| link_coef(l, j)));
+        }
+        // A joint that moves both links of a pair moves them rigidly together.
+        for &(ga, gb, _, _) in &link_pairs {
+            let (la, lb) = (&links[ga as usize], &links[gb as usize]);
+            coef.extend((0..dof).map(|j| {
+                let (ca, cb) = (link_coef(la, j), link_coef(lb, j));
+                match (ca > 0.0, cb > 0.0) {
+                    (true, false) => ca,
+                    (false, true) => cb,
+                    _ => 0.0,
+                }
+            }));
+        }
+        Self {
+            kin,
+            links,
+            sphere_local,
+            sphere_r,
+            part_spheres,
+            part_segments,
+            env,
+            link_pairs,
+            self_pairs,
+            coef,
+            blocked: checker.is_blocked().is_some(),
+            padding: checker.options().padding,
+            exact: checker.clone(),
+        }
+    }
+
+    /// Number of covering spheres of the arm and what it carries.
+    pub fn num_spheres(&self) -> usize {
+        self.sphere_r.len()
+    }
+
+    fn num_bounds(&self) -> usize {
+        self.links.len() + self.link_pairs.len()
+    }
+
+    fn in_limits(&self, q: &[f64]) -> bool {
+        q.len() == self.kin.dof()
+            && q.iter()
+                .zip(self.kin.joint_limits())
+                .all(|(x, l)| x.is_finite() && l.contains(*x))
+    }
+
+    /// Places link cover `li`'s spheres (once per generation).
+    #[inline]
+    fn place(&self, s: &mut Scratch, li: usize) {
+        if s.placed[li] == s.generation {
+            return;
+        }
+        s.placed[li] = s.generation;
+        let lc = &self.links[li];
+        let (m, t) = (&s.rot[li], s.poses[lc.link].translation.vector);
+        for k in lc.start..lc.end {
+            let c = m * self.sphere_local[k] + t;
+            s.cx[k] = c.x;
+            s.cy[k] = c.y;
+            s.cz[k] = c.z;
+        }
+    }
+
+    /// The bounds at `q` into `out` (`num_bounds` values; entry `b` at most
+    /// `caps[b]`). Returns `false` as soon as a bound is at or below `stop` (`out` is
+    /// then incomplete). Limits not looked at.
+    fn bounds_in(
+        &self,
+        q: &[f64],
+        caps: &[f64],
+        stop: f64,
+        out: &mut [f64],
+        s: &mut Scratch,
+    ) -> Result<bool> {
+        if self.blocked {
+            return Ok(false);
+        }
+        let nl = self.kin.num_links();
+        if s.poses.len() != nl {
+            s.poses.resize(nl, Pose::identity());
+        }
+        self.kin.link_poses(q, &mut s.poses)?;
+        let nlc = self.links.len();
+        let ns = self.sphere_r.len();
+        if s.placed.len() != nlc || s.cx.len() != ns {
+            s.placed = vec![0; nlc];
+            s.generation = 0;
+            s.cx.resize(ns, 0.0);
+            s.cy.resize(ns, 0.0);
+            s.cz.resize(ns, 0.0);
+            s.rot.resize(nlc, Matrix3::identity());
+            s.lc.resize(nlc, Vector3::zeros());
+        }
+        s.generation += 1;
+        for (li, lc) in self.links.iter().enumerate() {
+            let pose = &s.poses[lc.link];
+            let m = pose.rotation.to_rotation_matrix().into_inner();
+            s.lc[li] = m * lc.center + pose.translation.vector;
+            s.rot[li] = m;
+        }
+        for (li, lc) in self.links.iter().enumerate() {
+            let mut best = caps[li];
+            if lc.moving {
+                let c = s.lc[li];
+                for e in &self.env {
+                    // the link's sphere first: a lower bound for all of its spheres;
+                    // squared distances, a root only where a bound improves
+                    let t = best + e.inflation + lc.radius;
+                    if t <= 0.0 || e.shape.core_dist2(&c) >= t * t {
+                        continue;
+                    }
+                    self.place(s, li);
+                    for k in lc.start..lc.end {
+                        let rk = e.inflation + self.sphere_r[k];
+                        let t = best + rk;
+                        if t <= 0.0 {
+                            continue;
+                        }
+                        let d2 = e.shape.core_dist2(&Vector3::new(s.cx[k], s.cy[k], s.cz[k]));
+                        if d2 < t * t {
+                            best = d2.sqrt() - rk;
+                        }
+                    }
+                    if best <= stop {
+                        return Ok(false);
+                    }
+                }
+            }
+            out[li] = best;
+        }
+        for (pi, &(ga, gb, p0, p1)) in self.link_pairs.iter().enumerate() {
+            let b = nlc + pi;
+            let mut best = caps[b];
+            let (ga, gb) = (ga as usize, gb as usize);
+            let lb = (s.lc[ga] - s.lc[gb]).norm() - self.links[ga].radius - self.links[gb].radius;
+            if lb < best {
+                self.place(s, ga);
+                self.place(s, gb);
+                for &(i, k) in &self.self_pairs[p0 as usize..p1 as usize] {
+                    let d = match (
+                        &self.part_segments[i as usize],
+                        &self.part_segments[k as usize],
+                    ) {
+                        ((la, Some((a0, a1, ra))), (lb, Some((b0, b1, rb)))) => {
+                            let (ma, ta) = (
+                                &s.rot[*la as usize],
+                                s.poses[self.links[*la as usize].link].translation.vector,
+                            );
+                            let (mb, tb) = (
+                                &s.rot[*lb as usize],
+                                s.poses[self.links[*lb as usize].link].translation.vector,
+                            );
+                            segment_segment_dist(
+                                &(ma * a0 + ta),
+                                &(ma * a1 + ta),
+                                &(mb * b0 + tb),
+                                &(mb * b1 + tb),
+                            ) - ra
+                                - rb
+                        }
+                        _ => {
+                            let (a0, a1) = self.part_spheres[i as usize];
+                            let (b0, b1) = self.part_spheres[k as usize];
+                            let mut d = f64::INFINITY;
+                            for a in a0 as usize..a1 as usize {
+                                let ra = self.sphere_r[a];
+                                for k in b0 as usize..b1 as usize {
+                                    let (dx, dy, dz) =
+                                        (s.cx[a] - s.cx[k], s.cy[a] - s.cy[k], s.cz[a] - s.cz[k]);
+                                    d = d.min(
+                                        (dx * dx + dy * dy + dz * dz).sqrt()
+                                            - ra
+                                            - self.sphere_r[k],
+                                    );
+                                }
+                            }
+                            d
+                        }
+                    };
+                    best = best.min(d);
+                }
+                if best <= stop {
+                    return Ok(false);
+                }
+            }
+            out[b] = best;
+        }
+        Ok(true)
+    }
+
+    /// Lower bounds of the distance at `q` from the arm to the environment and
+    /// between its checked self pairs (joint limits not looked at).
+    pub fn clearance_bounds(&self, q: &[f64]) -> Result<Clearance> {
+        if q.len() != self.kin.dof() || q.iter().any(|x| !x.is_finite()) {
+            return Err(Error::BadParameter {
+                what: "q",
+                value: q.len() as f64,
+                expected: "finite, one value per joint",
+            });
+        }
+        if self.blocked {
+            return Ok(Clearance { env: 0.0, own: 0.0 });
+        }
+        let nb = self.num_bounds();
+        let caps = vec![f64::INFINITY; nb];
+        let mut out = vec![0.0; nb];
+        with_scratch(|s| self.bounds_in(q, &caps, f64::NEG_INFINITY, &mut out, s))?;
+        let nlc = self.links.len();
+        let fold = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+        Ok(Clearance {
+            env: fold(&out[..nlc]),
+            own: fold(&out[nlc..]),
+        })
+    }
+
+    /// Whether `q` is valid, with its bounds in `out` (see [`Self::bounds_in`]); where
+    /// the bounds fall to the padding but the exact check finds `q` valid, `out` is
+    /// filled with `-inf` (the segments next to it are then checked step by step).
+    fn state_in(
+        &self,
+        q: &[f64],
+        caps: &[f64],
+        stop: f64,
+        out: &mut [f64],
+        s: &mut Scratch,
+    ) -> Result<bool> {
+        if self.bounds_in(q, caps, stop, out, s)? {
+            return Ok(true);
+        }
+        if self.blocked || !self.exact.is_valid(q) {
+            return Ok(false);
+        }
+        out.fill(f64::NEG_INFINITY);
+        Ok(true)
+    }
+
+    fn check_motion_in(&self, a: &[f64], b: &[f64], s: &mut Scratch) -> Result<bool> {
+        if !self.in_limits(a) || !self.in_limits(b) {
+            return Ok(false);
+        }
+        let dof = a.len();
+        let nb = self.num_bounds();
+        let mut travel = std::mem::take(&mut s.travel);
+        let mut caps = std::mem::take(&mut s.caps);
+        let mut arena = std::mem::take(&mut s.arena);
+        let mut queue = std::mem::take(&mut s.queue);
+        let mut q = std::mem::take(&mut s.q);
+        travel.clear();
+        caps.clear();
+        arena.clear();
+        queue.clear();
+        q.clear();
+        q.extend_from_slice(a);
+        for row in self.coef.chunks_exact(dof) {
+            let d: f64 = row
+                .iter()
+                .zip(a.iter().zip(b))
+                .map(|(c, (x, y))| c * (y - x).abs())
+                .sum();
+            travel.push(d);
+        }
+        // A state bounding an interval of width w needs its bounds only up to half the
+        // interval's travel (the other end adds at least as much, or the interval is
+        // split); above the padding in any case, to tell validity.
+        let set_caps = |caps: &mut Vec<f64>, w: f64| {
+            caps.clear();
+            caps.extend(
+                travel
+                    .iter()
+                    .map(|d| (0.5 * d * w).max(self.padding) + 2.0 * FAST_PATH_EPSILON),
+            );
+        };
+        let stop = self.padding + FAST_PATH_EPSILON;
+        let steps_of = |w: f64| -> usize {
+            let d: f64 = self
+                .exact
+                .joint_reach()
+                .iter()
+                .zip(a.iter().zip(b))
+                .map(|(r, (x, y))| r * (y - x).abs())
+                .sum();
+            ((d * w / self.exact.options().resolution).ceil() as usize).max(1)
+        };
+        let result = (|| -> Result<bool> {
+            arena.resize(2 * nb, 0.0);
+            set_caps(&mut caps, 1.0);
+            if !self.state_in(b, &caps, stop, &mut arena[nb..2 * nb], s)?
+                || !self.state_in(a, &caps, stop, &mut arena[..nb], s)?
+            {
+                return Ok(false);
+            }
+            queue.push_back((0.0, 1.0, 0, nb));
+            let slack = FAST_PATH_EPSILON;
+            while let Some((t0, t1, i0, i1)) = queue.pop_front() {
+                let w = t1 - t0;
+                if arena[i0] == f64::NEG_INFINITY || arena[i1] == f64::NEG_INFINITY {
+                    // an end the bounds cannot clear: every resolution step, exactly
+                    let n = steps_of(w);
+                    for i in 1..n {
+                        let t = t0 + w * i as f64 / n as f64;
+                        for (k, x) in q.iter_mut().enumerate() {
+                            *x = a[k] + t * (b[k] - a[k]);
+                        }
+                        if !self.exact.is_valid(&q) {
+                            return Ok(false);
+                        }
+                    }
+                    continue;
+                }
+                if w < MIN_PIECE {
+                    // a graze closer than the padding can tell: not certified
+                    return Ok(false);
+                }
+                let certified =
+                    (0..nb).all(|k| arena[i0 + k] + arena[i1 + k] > travel[k] * w + slack);
+                if certified {
+                    continue;
+                }
+                let tm = 0.5 * (t0 + t1);
+                for (k, x) in q.iter_mut().enumerate() {
+                    *x = a[k] + tm * (b[k] - a[k]);
+                }
+                let im = arena.len();
+                arena.resize(im + nb, 0.0);
+                set_caps(&mut caps, 0.5 * w);
+                if !self.state_in(&q, &caps, stop, &mut arena[im..], s)? {
+                    return Ok(false);
+                }
+                queue.push_back((t0, tm, i0, im));
+                queue.push_back((tm, t1, im, i1));
+            }
+            Ok(true)
+        })();
+        s.travel = travel;
+        s.caps = caps;
+        s.arena = arena;
+        s.queue = queue;
+        s.q = q;
+        result
+    }
+}
+
+impl StateValidator for ClearanceChecker {
+    fn dof(&self) -> usize {
+        self.kin.dof()
+    }
+    fn is_valid(&self, q: &[f64]) -> bool {
+        if !self.in_limits(q) {
+            return false;
+        }
+        with_scratch(|s| {
+            let nb = self.num_bounds();
+            let mut caps = std::mem::take(&mut s.caps);
+            let mut out = std::mem::take(&mut s.arena);
+            caps.clear();
+            caps.resize(nb, self.padding + 2.0 * FAST_PATH_EPSILON);
+            out.resize(nb, 0.0);
+            let stop = self.padding + FAST_PATH_EPSILON;
+            let ok = matches!(self.state_in(q, &caps, stop, &mut out, s), Ok(true));
+            s.caps = caps;
+            s.arena = out;
+            ok
+        })
+    }
+    fn clearance(&self, q: &[f64]) -> Option<f64> {
+        self.clearance_bounds(q).ok().map(|c| c.env.min(c.own))
+    }
+}
+
+impl MotionValidator for ClearanceChecker {
+    fn check_motion(&self, a: &[f64], b: &[f64]) -> MotionCheck {
+        let n = self.kin.dof();
+        if a.len() != n || b.len() != n {
+            return MotionCheck::Invalid { last_valid: 0.0 };
+        }
+        match with_scratch(|s| self.check_motion_in(a, b, s)) {
+            Ok(true) => MotionCheck::Valid,
+            _ => MotionCheck::Invalid { last_valid: 0.0 },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Collider;
+    use rand::{RngExt, SeedableRng};
+
+    fn shapes() -> Vec<Shape> {
+        vec![
+            Shape::Sphere { radius: 0.05 },
+            Shape::Box {
+                half_extents: Vector3::new(0.1, 0.03, 0.05),
+            },
+            Shape::Capsule {
+                half_length: 0.08,
+                radius: 0.04,
+            },
+            Shape::Cylinder {
+                half_length: 0.12,
+                radius: 0.05,
+            },
+        ]
+    }
+
+    #[test]
+    fn covers_contain_their_shapes_and_stay_tight() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        for shape in shapes() {
+            let col = Collider::new("s", &shape).expect("shape");
+            let cov = cover(&shape);
+            let pose = Pose::identity();
+            let mut tried = 0;
+            while tried < 5000 {
+                let r = shape.bounding_radius();
+                let p = Vector3::new(
+                    rng.random_range(-r..r),
+                    rng.random_range(-r..r),
+                    rng.random_range(-r..r),
+                );
+                let inside = col.parry_shape().as_ref().contains_point(
+                    &col.parry_pose(&pose),
+                    parry3d_f64::math::Vector::new(p.x, p.y, p.z),
+                );
+                if !inside {
+                    continue;
+                }
+                tried += 1;
+                assert!(
+                    cov.iter().any(|(c, r)| (p - c).norm() <= *r + 1e-12),
+                    "{shape:?}: {p:?} not covered"
+                );
+            }
+            // no sphere reaches far beyond the shape (a cylinder: its capsule)
+            let limit = match &shape {
+                Shape::Cylinder {
+                    half_length,
+                    radius,
+                } => half_length + radius,
+                _ => shape.bounding_radius(),
+            };
+            for (c, r) in &cov {
+                let reach = c.norm() + r;
+                assert!(reach <= 1.05 * limit, "{shape:?}: {reach}");
+            }
+        }
+    }
+
+    #[test]
+    fn point_distances_match_parry() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(4);
+        for shape in shapes() {
+            let col = Collider::new("s", &shape).expect("shape");
+            let pose =
+                Pose::translation(0.1, -0.2, 0.3) * Pose::rotation(Vector3::new(0.3, -0.5, 0.9));
+            let env = env_shape(&shape, &pose);
+            for _ in 0..2000 {
+                let p = Vector3::new(
+                    rng.random_range(-0.2..0.4),
+                    rng.random_range(-0.5..0.1),
+                    rng.random_range(0.0..0.6),
+                );
+                let ball = parry3d_f64::shape::Ball::new(1e-9);
+                let d = parry3d_f64::query::distance(
+                    &crate::collider::to_parry(&Pose::translation(p.x, p.y, p.z)),
+                    &ball,
+                    &col.parry_pose(&pose),
+                    col.parry_shape().as_ref(),
+                )
+                .expect("distance")
+                .distance;
+                let ours = env.point_dist(&p);
+                assert!(ours <= d + 1e-7, "{shape:?}: ours {ours} > parry {d}");
+                if d > 1e-6 {
+                    assert!((ours - d).abs() < 1e-6, "{shape:?}: ours {ours}, parry {d}");
+                }
+            }
+        }
+    }
+}
