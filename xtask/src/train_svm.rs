@@ -11,8 +11,8 @@
 use anyhow::{Context, Result, bail};
 use clap::Args as ClapArgs;
 use feasibility_svm::{
-    Accuracies, Encoding, EncodingScore, FEATURE_VERSION, FeatureMap, Kernel, MODEL_FORMAT,
-    MODEL_FORMAT_VERSION, ModelFile, ReachPredictor, Scaler, TrainingInfo,
+    Accuracies, AnswerPath, Encoding, EncodingScore, FEATURE_VERSION, FeatureMap, Kernel,
+    MODEL_FORMAT, MODEL_FORMAT_VERSION, ModelFile, ReachPredictor, Scaler, TrainingInfo,
 };
 use geom_gjk::{ArmChecker, CollisionWorld, RobotCollider};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -28,7 +28,7 @@ use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use svm_train::{Confusion, Dataset, GridPoint, GridSearch, SvcParams, train};
+use svm_train::{Confusion, Dataset, GridPoint, GridSearch, SvcParams, train, train_edited};
 use tamp_core::planning::uniform01;
 use tamp_core::scene::Scene;
 use tamp_core::{InverseKinematics, Kinematics, MotionPlanner, Pose, Problem, Termination};
@@ -101,6 +101,17 @@ pub struct Args {
     /// training.
     #[arg(long)]
     pub label_only: bool,
+    /// Edit the training set: drop the samples the first model misclassifies and
+    /// train the final model on the rest (same C, gamma times
+    /// --edit-gamma-factor). Far fewer support vectors, smaller coefficients.
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    pub edit: bool,
+    /// Factor on gamma for the edited model's training. 2 was chosen on a held-out
+    /// slice of the training data (the last 10k of 150k Panda poses): the edited
+    /// model at gamma x 2 had half the support vectors of gamma x 1 (1669 vs 3194)
+    /// and the same accuracy (98.51 vs 98.46 %; unedited 98.47 %, 7003 SVs).
+    #[arg(long, default_value_t = 2.0)]
+    pub edit_gamma_factor: f64,
 }
 
 fn parse_encoding(s: &str) -> Result<Encoding, String> {
@@ -516,6 +527,11 @@ pub struct TableRow {
     pub train_s: f64,
     /// Median prediction time per pose (ns), pose to label, fast path.
     pub predict_ns_median: f64,
+    /// Mean prediction time per pose (ns), reference-path answers included.
+    pub predict_ns_mean: f64,
+    /// Test poses whose answer came from the f64 reference path (the fast path's
+    /// error bound straddled the threshold).
+    pub reference_fallbacks: usize,
 }
 
 #[derive(Debug, Serialize)]
@@ -625,7 +641,31 @@ fn train_model(
     );
     let params = base.with_c_gamma(fine.best.c(), fine.best.gamma())?;
     let t0 = Instant::now();
-    let model = train(&x, enc.dim(), &train_set.labels, &params)?;
+    let (model, edit_note) = if args.edit {
+        let second =
+            base.with_c_gamma(fine.best.c(), fine.best.gamma() * args.edit_gamma_factor)?;
+        let e = train_edited(&x, enc.dim(), &train_set.labels, &params, &second)?;
+        let note = format!(
+            "; edited: the first model ({} SVs) misclassified {} of {} training samples, \
+             the final model was trained on the rest at gamma x {}",
+            e.first.n_sv(),
+            train_set.len() - e.kept.len(),
+            train_set.len(),
+            args.edit_gamma_factor
+        );
+        eprintln!(
+            "{robot}: edited: {} SVs -> {} SVs ({} samples dropped)",
+            e.first.n_sv(),
+            e.model.n_sv(),
+            train_set.len() - e.kept.len()
+        );
+        (e.model, note)
+    } else {
+        (
+            train(&x, enc.dim(), &train_set.labels, &params)?,
+            String::new(),
+        )
+    };
     let train_s = t0.elapsed().as_secs_f64();
     let predicted: Vec<bool> = x.chunks(enc.dim()).map(|r| model.predict(r)).collect();
     let train_acc = Confusion::from_labels(&train_set.labels, &predicted).accuracies();
@@ -680,41 +720,58 @@ fn train_model(
                 n_sub,
                 weight,
                 n_fine
-            ),
+            ) + &edit_note,
         },
     };
     Ok((file, train_s))
 }
 
-/// Accuracies of a predictor on a labelled set, the median time per prediction
-/// (pose to label) and the number of labels on which the f32 and f64 paths differ.
-fn evaluate(p: &ReachPredictor, poses: &[LabelledPose]) -> (Accuracies, f64, usize) {
-    use tamp_core::FeasibilityPredictor;
+/// What [`evaluate`] measures.
+struct Evaluation {
+    acc: Accuracies,
+    /// Median and mean time per prediction (pose to label), ns.
+    ns_median: f64,
+    ns_mean: f64,
+    /// Labels on which the predictor's answer differs from the f64 reference path.
+    disagree: usize,
+    /// Answers the fast path left to the reference path (its error bound straddled
+    /// the threshold).
+    fallbacks: usize,
+}
+
+/// Accuracies of a predictor on a labelled set, its time per prediction (pose to
+/// label), how often it differs from the f64 reference and how often the
+/// reference path answered.
+fn evaluate(p: &ReachPredictor, poses: &[LabelledPose]) -> Evaluation {
     let mut times = Vec::with_capacity(poses.len());
     let mut predicted = Vec::with_capacity(poses.len());
-    let mut disagree = 0;
+    let (mut disagree, mut fallbacks) = (0, 0);
     for lp in poses {
         let t0 = Instant::now();
-        let pred = p.predict(std::hint::black_box(&lp.pose));
+        let (pred, path) = p.predict_certified(std::hint::black_box(&lp.pose));
         times.push(t0.elapsed().as_nanos() as f64);
         predicted.push(pred.feasible);
+        fallbacks += usize::from(path == AnswerPath::Reference);
         if (p.decision_reference(&lp.pose) > p.threshold()) != pred.feasible {
             disagree += 1;
         }
     }
+    let ns_mean = times.iter().sum::<f64>() / times.len().max(1) as f64;
     times.sort_by(f64::total_cmp);
-    let median = times.get(times.len() / 2).copied().unwrap_or(f64::NAN);
+    let ns_median = times.get(times.len() / 2).copied().unwrap_or(f64::NAN);
     let truth: Vec<bool> = poses.iter().map(|l| l.feasible).collect();
-    (
-        Confusion::from_labels(&truth, &predicted).accuracies(),
-        median,
+    Evaluation {
+        acc: Confusion::from_labels(&truth, &predicted).accuracies(),
+        ns_median,
+        ns_mean,
         disagree,
-    )
+        fallbacks,
+    }
 }
 
 fn print_table(rows: &[TableRow]) {
     println!(
-        "{:<8} {:>9} {:>11} {:>8} {:>8} {:>7} {:>6} {:>9} {:>12}",
+        "{:<8} {:>9} {:>11} {:>8} {:>8} {:>7} {:>6} {:>9} {:>12} {:>10} {:>9}",
         "robot",
         "feasible",
         "infeasible",
@@ -723,11 +780,13 @@ fn print_table(rows: &[TableRow]) {
         "n_test",
         "n_sv",
         "train_s",
-        "predict_ns"
+        "predict_ns",
+        "mean_ns",
+        "fallback"
     );
     for r in rows {
         println!(
-            "{:<8} {:>8.2}% {:>10.2}% {:>7.2}% {:>8} {:>7} {:>6} {:>9.2} {:>12.0}",
+            "{:<8} {:>8.2}% {:>10.2}% {:>7.2}% {:>8} {:>7} {:>6} {:>9.2} {:>12.0} {:>10.0} {:>9}",
             r.robot,
             100.0 * r.feasible_acc,
             100.0 * r.infeasible_acc,
@@ -736,7 +795,9 @@ fn print_table(rows: &[TableRow]) {
             r.n_test,
             r.n_sv,
             r.train_s,
-            r.predict_ns_median
+            r.predict_ns_median,
+            r.predict_ns_mean,
+            r.reference_fallbacks
         );
     }
 }
@@ -791,11 +852,14 @@ pub fn run(args: Args) -> Result<()> {
                 poses.len(),
                 t0.elapsed().as_secs_f64()
             );
-            let (acc, ns, disagree) = evaluate(&predictor, &poses);
+            let ev = evaluate(&predictor, &poses);
             eprintln!(
-                "{name}: f32 and f64 paths disagree on {disagree} of {} labels",
-                poses.len()
+                "{name}: answers differ from the f64 reference on {} of {} labels; the reference path answered {}",
+                ev.disagree,
+                poses.len(),
+                ev.fallbacks
             );
+            let acc = &ev.acc;
             rows.push(TableRow {
                 robot: name.into(),
                 feasible_acc: acc.feasible_acc,
@@ -805,7 +869,9 @@ pub fn run(args: Args) -> Result<()> {
                 n_test: poses.len(),
                 n_sv: predictor.n_sv(),
                 train_s: predictor.model().training.train_s.unwrap_or(f64::NAN),
-                predict_ns_median: ns,
+                predict_ns_median: ev.ns_median,
+                predict_ns_mean: ev.ns_mean,
+                reference_fallbacks: ev.fallbacks,
             });
             continue;
         }
@@ -847,11 +913,14 @@ pub fn run(args: Args) -> Result<()> {
         }
         let (mut file, train_s) = train_model(name, &setup.map, &train_set, &args)?;
         let predictor = ReachPredictor::from_model(file.clone())?;
-        let (acc, ns, disagree) = evaluate(&predictor, test_poses);
+        let ev = evaluate(&predictor, test_poses);
         eprintln!(
-            "{name}: f32 and f64 paths disagree on {disagree} of {} test labels",
-            test_poses.len()
+            "{name}: answers differ from the f64 reference on {} of {} test labels; the reference path answered {}",
+            ev.disagree,
+            test_poses.len(),
+            ev.fallbacks
         );
+        let acc = &ev.acc;
         file.training.test = Some(acc.clone());
         std::fs::write(&model_path, file.to_json()?)?;
         eprintln!("{name}: wrote {}", model_path.display());
@@ -864,7 +933,9 @@ pub fn run(args: Args) -> Result<()> {
             n_test: test_set.len(),
             n_sv: predictor.n_sv(),
             train_s,
-            predict_ns_median: ns,
+            predict_ns_median: ev.ns_median,
+            predict_ns_mean: ev.ns_mean,
+            reference_fallbacks: ev.fallbacks,
         });
     }
     if args.label_only {
@@ -950,6 +1021,8 @@ mod tests {
             label_passes: 1,
             relabel_check: 0,
             label_only: false,
+            edit: true,
+            edit_gamma_factor: 1.0,
         };
         for name in ["indy7", "panda"] {
             let setup = setup_robot(name, &scene, &args)?;
