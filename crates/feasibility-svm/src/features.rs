@@ -334,8 +334,42 @@ impl FeatureMap {
         tool_pose * self.tool_to_last
     }
 
-    /// The raw features of a tool pose given in the arm's base frame.
-    pub fn features(&self, tool_pose: &Pose) -> RawFeatures {
+    /// The encoded features of a tool pose (arm base frame) in `out[..enc.dim()]`;
+    /// returns the number of columns. The same numbers as
+    /// `enc.encode(&self.features(tool_pose), out)` up to rounding (1e-15), but for
+    /// [`Encoding::AxisVector`] and [`Encoding::Cartesian`] computed from the
+    /// last joint's position and axis vectors without any trigonometric function
+    /// (the cosines and sines of `theta`, `lambda - theta` and `psi` are the vectors'
+    /// components): several times faster, which matters for microsecond predictions.
+    ///
+    /// # Panics
+    /// When `out` is shorter than `enc.dim()`.
+    pub fn encode(&self, tool_pose: &Pose, enc: Encoding, out: &mut [f64]) -> usize {
+        match enc {
+            Encoding::AxisVector | Encoding::Cartesian => {
+                let (p, a) = self.position_and_axis(tool_pose);
+                let r = p.x.hypot(p.y);
+                let az = a.z.clamp(-1.0, 1.0);
+                if enc == Encoding::Cartesian {
+                    out[..6].copy_from_slice(&[p.x, p.y, p.z, a.x, a.y, az]);
+                } else {
+                    let (st, ct) = if r > 0.0 {
+                        (p.y / r, p.x / r)
+                    } else {
+                        (0.0, 1.0)
+                    };
+                    let radial = a.x * ct + a.y * st;
+                    let tangential = a.y * ct - a.x * st;
+                    out[..7].copy_from_slice(&[r, st, ct, p.z, radial, tangential, az]);
+                }
+                enc.dim()
+            }
+            _ => enc.encode(&self.features(tool_pose), out),
+        }
+    }
+
+    /// The last joint's position and rotation axis in the cylinder frame.
+    fn position_and_axis(&self, tool_pose: &Pose) -> (Point3<f64>, Vector3<f64>) {
         let last = self.last_joint_pose(tool_pose);
         let p = self
             .base_to_cylinder
@@ -344,6 +378,12 @@ impl FeatureMap {
             .base_to_cylinder
             .rotation
             .transform_vector(&(last.rotation * self.last_axis.into_inner()));
+        (p, a)
+    }
+
+    /// The raw features of a tool pose given in the arm's base frame.
+    pub fn features(&self, tool_pose: &Pose) -> RawFeatures {
+        let (p, a) = self.position_and_axis(tool_pose);
         RawFeatures {
             r: p.x.hypot(p.y),
             theta: p.y.atan2(p.x),
@@ -369,6 +409,35 @@ mod tests {
             Vector3::z(),
         )
         .unwrap()
+    }
+
+    #[test]
+    fn direct_encoding_matches_the_trigonometric_one() {
+        let map = tilted_map();
+        let mut state = 5u64;
+        let mut u = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..2000 {
+            let pose = Isometry3::new(
+                Vector3::new(u(), u(), u()) * 2.0,
+                Vector3::new(u(), u(), u()) * 6.0,
+            );
+            for enc in Encoding::ALL {
+                let (mut a, mut b) = ([0.0; MAX_ENCODED_DIM], [0.0; MAX_ENCODED_DIM]);
+                let n = map.encode(&pose, enc, &mut a);
+                assert_eq!(n, enc.encode(&map.features(&pose), &mut b));
+                for k in 0..n {
+                    assert!(
+                        (a[k] - b[k]).abs() < 1e-12,
+                        "{enc:?} column {k}: {a:?} vs {b:?}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

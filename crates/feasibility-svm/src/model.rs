@@ -256,7 +256,7 @@ impl ReachPredictor {
     /// Encoded (unscaled) input of a tool pose.
     pub fn encode_pose(&self, tool_pose: &Pose) -> [f64; MAX_ENCODED_DIM] {
         let mut x = [0.0; MAX_ENCODED_DIM];
-        self.encoding.encode(&self.map.features(tool_pose), &mut x);
+        self.map.encode(tool_pose, self.encoding, &mut x);
         x
     }
 
