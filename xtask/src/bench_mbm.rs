@@ -448,10 +448,14 @@ fn bench_file(
         }
         if std::env::var_os("BENCH_MBM_DEBUG").is_some() {
             eprintln!(
-                "{} #{}: {:.1} us, {} iterations, {} waypoints, fine check so far {:.0} ms",
+                "{} #{}: {:.1} us, {:?} states (bounded, exact), {} iterations, {} waypoints, fine check so far {:.0} ms",
                 file.scene,
                 p.index,
                 plan_us[plan_us.len() - 1],
+                match &planning {
+                    Planning::Clearance(c) => c.states_checked(),
+                    Planning::Steps(_) => (0, 0),
+                },
                 sol.stats.iterations,
                 sol.path.len(),
                 fine_us / 1e3

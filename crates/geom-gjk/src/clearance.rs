@@ -28,11 +28,14 @@
 //! `D_l - s` of where it is at `b`. For a pair of links only the joints that move one
 //! of them but not the other change their distance, so the pair's `D` sums those. A
 //! segment not certified so is split at its midpoint, which must be valid, breadth
-//! first (the coarse midpoints of the whole segment before the finer ones). Next to a
-//! state that only the exact check clears, the piece is checked as
-//! [`ArmChecker::check_motion`] does: a state every resolution step, each valid with the
-//! padding. Bounds are computed only as far as the piece needs them (half its `D`),
-//! which keeps the fine levels cheap. In open space a segment is certified by a few
+//! first (the coarse midpoints of the whole segment before the finer ones). A state
+//! that only the exact check clears has the padding as its bounds (the exact check
+//! proved every distance exceeds it), so the pieces next to it split down to about the
+//! resolution (the padding being half of it), as the step check would; with no padding
+//! they are checked as [`ArmChecker::check_motion`] does, a state every resolution
+//! step. Bounds are computed only as far as the piece needs them (half its `D`), which
+//! keeps the fine levels cheap, and hierarchically (a sphere per link, then per
+//! primitive, then the covering spheres). In open space a segment is certified by a few
 //! states instead of one per resolution step.
 
 use crate::checker::ArmChecker;
@@ -74,7 +77,7 @@ enum EnvShape {
 impl EnvShape {
     /// Squared distance from the point `p` to the shape's core (the shape less its
     /// [`EnvShape::inflation`]; 0 inside).
-    #[inline]
+    #[inline(always)]
     fn core_dist2(&self, p: &Vector3<f64>) -> f64 {
         match self {
             EnvShape::Sphere { c, .. } => (p - c).norm_squared(),
@@ -133,6 +136,9 @@ struct LinkCover {
     /// Range into the sphere arrays.
     start: usize,
     end: usize,
+    /// Range into the part groups (one per primitive: a sphere around its spheres).
+    g0: usize,
+    g1: usize,
     center: Vector3<f64>,
     radius: f64,
     /// Whether the link moves (checked against the environment).
@@ -245,6 +251,8 @@ struct Scratch {
     cz: Vec<f64>,
     /// Link cover spheres in the base frame.
     lc: Vec<Vector3<f64>>,
+    /// Part group centres in the base frame (placed with their link).
+    gc: Vec<Vector3<f64>>,
     placed: Vec<u64>,
     generation: u64,
     rot: Vec<Matrix3<f64>>,
@@ -326,6 +334,9 @@ pub struct ClearanceChecker {
     /// Covering spheres in link frames, grouped by link cover.
     sphere_local: Vec<Vector3<f64>>,
     sphere_r: Vec<f64>,
+    /// Per part, grouped by link cover: a sphere around its covering spheres (centre
+    /// in the link frame, radius) and the range of its spheres.
+    groups: Vec<(Vector3<f64>, f64, u32, u32)>,
     /// Per part: the range of its spheres.
     part_spheres: Vec<(u32, u32)>,
     /// Per part: its link cover and, for spheres and capsules (a cylinder: the capsule
@@ -344,6 +355,31 @@ pub struct ClearanceChecker {
     padding: f64,
     /// The exact check, for states the bounds cannot clear.
     exact: ArmChecker,
+    counts: Counts,
+}
+
+/// How many states a [`ClearanceChecker`] has bounded and checked exactly.
+#[derive(Debug, Default)]
+struct Counts {
+    bounded: std::sync::atomic::AtomicU64,
+    exact: std::sync::atomic::AtomicU64,
+}
+
+impl Clone for Counts {
+    fn clone(&self) -> Self {
+        let (b, e) = self.get();
+        Self {
+            bounded: b.into(),
+            exact: e.into(),
+        }
+    }
+}
+
+impl Counts {
+    fn get(&self) -> (u64, u64) {
+        use std::sync::atomic::Ordering::Relaxed;
+        (self.bounded.load(Relaxed), self.exact.load(Relaxed))
+    }
 }
 
 impl std::fmt::Debug for ClearanceChecker {
@@ -377,12 +413,14 @@ impl ClearanceChecker {
         by_link.sort_unstable();
         by_link.dedup();
         let (mut sphere_local, mut sphere_r) = (Vec::new(), Vec::new());
+        let mut groups: Vec<(Vector3<f64>, f64, u32, u32)> = Vec::new();
         let mut part_cover = vec![0u32; parts.len()];
         let mut part_spheres = vec![(0u32, 0u32); parts.len()];
         let mut part_segments = vec![(0u32, None); parts.len()];
         let mut links = Vec::new();
         for &l in &by_link {
             let start = sphere_local.len();
+            let g0 = groups.len();
             let mut moving = false;
             for (i, (link, origin, shape, m)) in parts.iter().enumerate() {
                 if *link != l {
@@ -396,6 +434,11 @@ impl ClearanceChecker {
                 }
                 part_cover[i] = links.len() as u32;
                 part_spheres[i] = (s0 as u32, sphere_local.len() as u32);
+                let gc = origin.translation.vector;
+                let gr = (s0..sphere_local.len())
+                    .map(|k| (sphere_local[k] - gc).norm() + sphere_r[k])
+                    .fold(0.0, f64::max);
+                groups.push((gc, gr, s0 as u32, sphere_local.len() as u32));
                 let seg = match shape {
                     Shape::Sphere { radius } => Some((0.0, *radius)),
                     Shape::Capsule {
@@ -437,6 +480,8 @@ impl ClearanceChecker {
                 link: l,
                 start,
                 end,
+                g0,
+                g1: groups.len(),
                 center,
                 radius,
                 moving,
@@ -506,6 +551,7 @@ impl ClearanceChecker {
             links,
             sphere_local,
             sphere_r,
+            groups,
             part_spheres,
             part_segments,
             env,
@@ -515,7 +561,14 @@ impl ClearanceChecker {
             blocked: checker.is_blocked().is_some(),
             padding: checker.options().padding,
             exact: checker.clone(),
+            counts: Counts::default(),
         }
+    }
+
+    /// How many states it has computed bounds for, and how many of them went to the
+    /// exact check, since it was built (all threads together).
+    pub fn states_checked(&self) -> (u64, u64) {
+        self.counts.get()
     }
 
     /// Number of covering spheres of the arm and what it carries.
@@ -549,6 +602,9 @@ impl ClearanceChecker {
             s.cy[k] = c.y;
             s.cz[k] = c.z;
         }
+        for g in lc.g0..lc.g1 {
+            s.gc[g] = m * self.groups[g].0 + t;
+        }
     }
 
     /// The bounds at `q` into `out` (`num_bounds` values; entry `b` at most
@@ -580,6 +636,7 @@ impl ClearanceChecker {
             s.cz.resize(ns, 0.0);
             s.rot.resize(nlc, Matrix3::identity());
             s.lc.resize(nlc, Vector3::zeros());
+            s.gc.resize(self.groups.len(), Vector3::zeros());
         }
         s.generation += 1;
         for (li, lc) in self.links.iter().enumerate() {
@@ -600,15 +657,22 @@ impl ClearanceChecker {
                         continue;
                     }
                     self.place(s, li);
-                    for k in lc.start..lc.end {
-                        let rk = e.inflation + self.sphere_r[k];
-                        let t = best + rk;
-                        if t <= 0.0 {
+                    for g in lc.g0..lc.g1 {
+                        let (_, gr, k0, k1) = self.groups[g];
+                        let t = best + e.inflation + gr;
+                        if t <= 0.0 || e.shape.core_dist2(&s.gc[g]) >= t * t {
                             continue;
                         }
-                        let d2 = e.shape.core_dist2(&Vector3::new(s.cx[k], s.cy[k], s.cz[k]));
-                        if d2 < t * t {
-                            best = d2.sqrt() - rk;
+                        for k in k0 as usize..k1 as usize {
+                            let rk = e.inflation + self.sphere_r[k];
+                            let t = best + rk;
+                            if t <= 0.0 {
+                                continue;
+                            }
+                            let d2 = e.shape.core_dist2(&Vector3::new(s.cx[k], s.cy[k], s.cz[k]));
+                            if d2 < t * t {
+                                best = d2.sqrt() - rk;
+                            }
                         }
                     }
                     if best <= stop {
@@ -705,7 +769,8 @@ impl ClearanceChecker {
 
     /// Whether `q` is valid, with its bounds in `out` (see [`Self::bounds_in`]); where
     /// the bounds fall to the padding but the exact check finds `q` valid, `out` is
-    /// filled with `-inf` (the segments next to it are then checked step by step).
+    /// filled with the padding, or with `-inf` when there is none (the pieces next to
+    /// it are then checked step by step).
     fn state_in(
         &self,
         q: &[f64],
@@ -714,13 +779,21 @@ impl ClearanceChecker {
         out: &mut [f64],
         s: &mut Scratch,
     ) -> Result<bool> {
+        use std::sync::atomic::Ordering::Relaxed;
+        self.counts.bounded.fetch_add(1, Relaxed);
         if self.bounds_in(q, caps, stop, out, s)? {
             return Ok(true);
         }
+        self.counts.exact.fetch_add(1, Relaxed);
         if self.blocked || !self.exact.is_valid(q) {
             return Ok(false);
         }
-        out.fill(f64::NEG_INFINITY);
+        // valid with the padding in the exact model: every distance exceeds it
+        out.fill(if self.padding > 0.0 {
+            self.padding
+        } else {
+            f64::NEG_INFINITY
+        });
         Ok(true)
     }
 
