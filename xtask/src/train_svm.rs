@@ -106,6 +106,10 @@ pub struct Args {
     /// --edit-gamma-factor). Far fewer support vectors, smaller coefficients.
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     pub edit: bool,
+    /// Candidates (encoding and azimuth weight) of the coarse stage that get a fine
+    /// grid on --fine-subsample samples; the best fine cross-validated accuracy wins.
+    #[arg(long, default_value_t = 2)]
+    pub fine_candidates: usize,
     /// Factor on gamma for the edited model's training. 2 was chosen on a held-out
     /// slice of the training data (the last 10k of 150k Panda poses): the edited
     /// model at gamma x 2 had half the support vectors of gamma x 1 (1669 vs 3194)
@@ -606,44 +610,61 @@ fn train_model(
             })
             .context("no encoding")
     };
-    let (enc, _, _) = pick(&scores)?;
-    if !enc.azimuth_columns().is_empty() {
+    // Azimuth weights for the best unweighted encoding that has azimuth columns.
+    let with_azimuth: Vec<(Encoding, f64, GridPoint)> = scores
+        .iter()
+        .copied()
+        .filter(|s| !s.0.azimuth_columns().is_empty())
+        .collect();
+    if let Ok((enc, _, _)) = pick(&with_azimuth) {
         for &w in &args.azimuth_weights {
             if w != 1.0 {
                 scores.push(search(enc, w)?);
             }
         }
     }
-    let (enc, weight, best) = pick(&scores)?;
-    let (x, scaler) = design(train_set, enc, weight)?;
+    // The best few of the coarse stage each get a fine grid on the larger sample
+    // (a small sample favours wide kernels and can misorder close candidates).
+    let mut ranked = scores.clone();
+    ranked.sort_by(|a, b| b.2.cv_accuracy.total_cmp(&a.2.cv_accuracy));
     let n_fine = args.fine_subsample.min(train_set.len());
-    let t0 = Instant::now();
-    let fine = GridSearch {
-        log2_c: vec![best.log2_c],
-        log2_gamma: vec![best.log2_gamma],
-        folds: args.folds,
-        refine_rounds: 1,
-        refine_step: 0.5,
-        seed: args.seed,
+    let mut best_fine: Option<(Encoding, f64, GridPoint)> = None;
+    for &(enc, weight, best) in ranked.iter().take(args.fine_candidates.max(1)) {
+        let (x, _) = design(train_set, enc, weight)?;
+        let t0 = Instant::now();
+        let fine = GridSearch {
+            log2_c: vec![best.log2_c],
+            log2_gamma: vec![best.log2_gamma],
+            folds: args.folds,
+            refine_rounds: 1,
+            refine_step: 0.5,
+            seed: args.seed,
+        }
+        .run(
+            &x[..n_fine * enc.dim()],
+            enc.dim(),
+            &train_set.labels[..n_fine],
+            &base,
+        )?;
+        eprintln!(
+            "{robot}: fine grid for {} (azimuth weight {weight}) on {n_fine} samples: cv accuracy {:.4} at C = 2^{}, gamma = 2^{} ({:.1} s)",
+            enc.name(),
+            fine.best.cv_accuracy,
+            fine.best.log2_c,
+            fine.best.log2_gamma,
+            t0.elapsed().as_secs_f64()
+        );
+        if best_fine.is_none_or(|b| fine.best.cv_accuracy > b.2.cv_accuracy) {
+            best_fine = Some((enc, weight, fine.best));
+        }
     }
-    .run(
-        &x[..n_fine * enc.dim()],
-        enc.dim(),
-        &train_set.labels[..n_fine],
-        &base,
-    )?;
-    eprintln!(
-        "{robot}: fine grid on {n_fine} samples: cv accuracy {:.4} at C = 2^{}, gamma = 2^{} ({:.1} s)",
-        fine.best.cv_accuracy,
-        fine.best.log2_c,
-        fine.best.log2_gamma,
-        t0.elapsed().as_secs_f64()
-    );
-    let params = base.with_c_gamma(fine.best.c(), fine.best.gamma())?;
+    let (enc, weight, fine_best) = best_fine.context("no fine grid ran")?;
+    let (x, scaler) = design(train_set, enc, weight)?;
+    let fine = fine_best;
+    let params = base.with_c_gamma(fine.c(), fine.gamma())?;
     let t0 = Instant::now();
     let (model, edit_note) = if args.edit {
-        let second =
-            base.with_c_gamma(fine.best.c(), fine.best.gamma() * args.edit_gamma_factor)?;
+        let second = base.with_c_gamma(fine.c(), fine.gamma() * args.edit_gamma_factor)?;
         let e = train_edited(&x, enc.dim(), &train_set.labels, &params, &second)?;
         let note = format!(
             "; edited: the first model ({} SVs) misclassified {} of {} training samples, \
@@ -692,7 +713,7 @@ fn train_model(
             n_train: train_set.len(),
             c: params.c(),
             class_weights: params.class_weights(),
-            cv_accuracy: Some(fine.best.cv_accuracy),
+            cv_accuracy: Some(fine.cv_accuracy),
             train: Some(train_acc),
             test: None,
             encoding_scores: scores
@@ -711,7 +732,7 @@ fn train_model(
                  {} ms timeout, up to {} passes, self-collision only; poses uniform in a ball of 1.1x reach \
                  about the shoulder, uniform orientation; sampler seed {}; \
                  encodings and azimuth weights compared by {}-fold CV on {} samples, \
-                 azimuth weight {} (folded into the scaler), fine grid on {} samples",
+                 azimuth weight {} (folded into the scaler), fine grid on {} samples for each of the {} best coarse candidates, the best by fine CV kept",
                 args.ik_tries,
                 args.plan_timeout_ms,
                 args.label_passes,
@@ -719,7 +740,8 @@ fn train_model(
                 args.folds,
                 n_sub,
                 weight,
-                n_fine
+                n_fine,
+                args.fine_candidates
             ) + &edit_note,
         },
     };
@@ -1022,6 +1044,7 @@ mod tests {
             relabel_check: 0,
             label_only: false,
             edit: true,
+            fine_candidates: 2,
             edit_gamma_factor: 1.0,
         };
         for name in ["indy7", "panda"] {
