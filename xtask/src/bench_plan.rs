@@ -3,20 +3,23 @@
 //! random scenes (the same scenes with and without prediction) and the planning time,
 //! success rate, motion plans tried and rule prunes are reported.
 
-use crate::testbed::Testbed;
+use crate::testbed::{Testbed, TestbedGeometry};
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use motion_rrt::{RrtConnect, RrtConnectConfig};
+use nalgebra::{Translation3, Vector3};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Duration;
 use tamp_core::planning::BoxSampler;
+use tamp_core::task::grasp::{GraspParams, grasp_modes, grasp_pose};
 use tamp_core::task::{
-    ArmId, RuleSwitches, TaskPlanner, TaskPlannerConfig, TaskSpec, TrapezoidTimer, random_obstacles,
+    ArmId, ObstacleState, RuleSwitches, TaskGeometry, TaskPlanner, TaskPlannerConfig, TaskSpec,
+    TaskState, TrapezoidTimer, random_obstacles,
 };
-use tamp_core::{Kinematics, MotionPlanner};
+use tamp_core::{FeasibilityPredictor, InverseKinematics, Kinematics, MotionPlanner};
 
 /// Arguments of `cargo xtask bench-plan`.
 #[derive(clap::Args)]
@@ -52,6 +55,11 @@ pub struct Args {
     /// Iteration cap of one free motion plan (the planner's default when not given).
     #[arg(long)]
     pub motion_iterations: Option<u64>,
+    /// Before each job, print per obstacle how many grasps of a grid (modes, tilts,
+    /// slides) pass each stage: tool rule alone, with the other obstacles, robot
+    /// scope, pre-grasp IK, straight approach.
+    #[arg(long)]
+    pub census: bool,
 }
 
 /// One row of the table.
@@ -153,6 +161,19 @@ pub fn run(args: Args) -> Result<()> {
                     .with_context(|| format!("placing {n} obstacles"))?;
                 let spec = TaskSpec::from_scene(&bed.scene, obstacles)?;
                 let geometry = bed.geometry(&spec)?;
+                let mut stuck = Vec::new();
+                if args.census {
+                    let mut crng = Pcg64Mcg::seed_from_u64(scene_seed);
+                    say(
+                        &bar,
+                        format!("job {t} ({n} obstacles), scene seed {scene_seed}:"),
+                    );
+                    let c = census(&bed, &spec, &geometry, &mut crng);
+                    for line in c.lines {
+                        say(&bar, line);
+                    }
+                    stuck = c.stuck;
+                }
                 let defaults = TaskPlannerConfig::default();
                 let config = TaskPlannerConfig {
                     timeout: Duration::from_secs_f64(args.timeout),
@@ -186,6 +207,15 @@ pub fn run(args: Args) -> Result<()> {
                         (plan.stats, true)
                     }
                     Err(tamp_core::task::TaskError::Timeout { stats, cause }) => {
+                        if !stuck.is_empty() {
+                            say(
+                                &bar,
+                                format!(
+                                    "job {t} ({n} obstacles): no plan; the census found {} obstacle(s) no grid grasp can take",
+                                    stuck.len()
+                                ),
+                            );
+                        }
                         if args.verbose {
                             say(&bar, format!("job {t} ({n} obstacles): no plan: {cause}"));
                         }
@@ -305,6 +335,176 @@ fn print_table(rows: &[Row]) {
     }
 }
 
+/// Where an obstacle taken off the board is put by the census (far from everything).
+fn far_away() -> tamp_core::Pose {
+    tamp_core::Pose::translation(1e6, 1e6, -1e6)
+}
+
+/// The stages of [`grasp_funnel`], in order.
+const FUNNEL: [&str; 6] = [
+    "grasps",
+    "tool rule alone",
+    "with the others",
+    "robot scope",
+    "pre-grasp IK",
+    "approach",
+];
+
+/// How many grasps of obstacle `i` in `state`, on a grid of its modes (the face it
+/// rests on left out), 9 tilts and 5 slides, pass each stage of [`FUNNEL`] in turn: the
+/// tool rule with the other obstacles away, the tool rule, the robot-scope
+/// prediction (grasp and pre-grasp), a valid IK solution of the pre-grasp (3 tries),
+/// a valid straight approach from it to the grasp.
+fn grasp_funnel(
+    bed: &Testbed,
+    spec: &TaskSpec,
+    geometry: &TestbedGeometry<'_>,
+    state: &TaskState,
+    i: usize,
+    rng: &mut dyn rand::Rng,
+) -> [u32; 6] {
+    let arm = bed.arm(ArmId::Gripper);
+    let base_inv = arm.base.inverse();
+    let validator = geometry.motion_validator(state, ArmId::Gripper);
+    let contact = geometry.contact_validator(state, ArmId::Gripper, i);
+    let o = &spec.obstacles[i];
+    let ObstacleState::Resting { pose } = state.obstacles[i] else {
+        return [0; 6];
+    };
+    let mut alone = state.clone();
+    for (j, st) in alone.obstacles.iter_mut().enumerate() {
+        if j != i {
+            *st = ObstacleState::Resting { pose: far_away() };
+        }
+    }
+    let mut n = [0u32; 6];
+    for (mode, slide_half) in grasp_modes(&o.size, &spec.grasp) {
+        let sign = if mode.positive { 1.0 } else { -1.0 };
+        if (pose.rotation * Vector3::ith(mode.normal_axis, sign)).z < -0.5 {
+            continue;
+        }
+        for ti in -4..=4 {
+            for si in -2..=2 {
+                let params = GraspParams {
+                    mode,
+                    tilt: f64::from(ti) / 4.0 * spec.grasp.max_tilt,
+                    slide: f64::from(si) / 2.0 * slide_half,
+                };
+                let tool = pose * grasp_pose(&o.size, &params, &spec.grasp);
+                let pre = tool * Translation3::new(0.0, 0.0, -spec.approach);
+                n[0] += 1;
+                if !geometry.grasp_clear(&alone, i, &tool) {
+                    continue;
+                }
+                n[1] += 1;
+                if !geometry.grasp_clear(state, i, &tool) {
+                    continue;
+                }
+                n[2] += 1;
+                if let Some(p) = &arm.predictor
+                    && !(p.predict(&(base_inv * tool)).feasible
+                        && p.predict(&(base_inv * pre)).feasible)
+                {
+                    continue;
+                }
+                n[3] += 1;
+                let Some(qp) = (0..3).find_map(|_| {
+                    arm.ik
+                        .solve(&(base_inv * pre), None, rng)
+                        .ok()
+                        .filter(|s| validator.is_valid(&s.q))
+                }) else {
+                    continue;
+                };
+                n[4] += 1;
+                let Ok(qg) = arm.ik.solve(&(base_inv * tool), Some(&qp.q), rng) else {
+                    continue;
+                };
+                if contact.check_motion(&qp.q, &qg.q).is_valid() {
+                    n[5] += 1;
+                }
+            }
+        }
+    }
+    n
+}
+
+/// What `bench-plan --census` finds in one job.
+struct Census {
+    /// The report, one line per obstacle and a verdict.
+    lines: Vec<String>,
+    /// The obstacles that can never be taken: after every other one that can has been
+    /// taken off the board (one by one, each as soon as one grid grasp of it passes
+    /// every stage of [`grasp_funnel`]), none of their grid grasps does.
+    stuck: Vec<usize>,
+}
+
+/// The census of one job: per obstacle its [`grasp_funnel`], then the obstacles taken
+/// off the board one by one while one can be, and those left (see [`Census::stuck`]).
+fn census(
+    bed: &Testbed,
+    spec: &TaskSpec,
+    geometry: &TestbedGeometry<'_>,
+    rng: &mut dyn rand::Rng,
+) -> Census {
+    let mut state = TaskState::initial(spec);
+    let funnel_line = |name: &str, n: [u32; 6]| {
+        let stages: Vec<String> = FUNNEL
+            .iter()
+            .zip(n)
+            .map(|(s, k)| format!("{s} {k}"))
+            .collect();
+        format!("  {name}: {}", stages.join(" | "))
+    };
+    let mut lines = Vec::new();
+    for (i, o) in spec.obstacles.iter().enumerate() {
+        let n = grasp_funnel(bed, spec, geometry, &state, i, rng);
+        let t = o.initial.translation;
+        let name = format!(
+            "{} at ({:.3}, {:.3}) yaw {:.2}",
+            o.name,
+            t.x,
+            t.y,
+            o.initial.rotation.euler_angles().2
+        );
+        lines.push(funnel_line(&name, n));
+    }
+    let on_board = |st: &TaskState, i: usize| matches!(st.obstacles[i], ObstacleState::Resting { pose } if pose.translation.z > -1.0);
+    let mut order = Vec::new();
+    while let Some(i) = (0..spec.obstacles.len())
+        .find(|&i| on_board(&state, i) && grasp_funnel(bed, spec, geometry, &state, i, rng)[5] > 0)
+    {
+        state.obstacles[i] = ObstacleState::Resting { pose: far_away() };
+        order.push(spec.obstacles[i].name.as_str());
+    }
+    let stuck: Vec<usize> = (0..spec.obstacles.len())
+        .filter(|&i| on_board(&state, i))
+        .collect();
+    for &i in &stuck {
+        let n = grasp_funnel(bed, spec, geometry, &state, i, rng);
+        let name = format!("{} once the others are off", spec.obstacles[i].name);
+        lines.push(funnel_line(&name, n));
+    }
+    let names: Vec<&str> = stuck
+        .iter()
+        .map(|&i| spec.obstacles[i].name.as_str())
+        .collect();
+    lines.push(format!(
+        "  taken off one by one: {}; never graspable: {}",
+        if order.is_empty() {
+            "none".to_string()
+        } else {
+            order.join(" ")
+        },
+        if names.is_empty() {
+            "none".to_string()
+        } else {
+            names.join(" ")
+        }
+    ));
+    Census { lines, stuck }
+}
+
 #[cfg(test)]
 mod tests {
     use super::mix;
@@ -325,7 +525,7 @@ mod testbed_tests {
     //! The task planner on the real test bed: plans valid end to end, deterministic,
     //! timeouts honoured, infeasible jobs named.
     use super::*;
-    use tamp_core::task::{ObstacleState, TaskError, TaskPlan, Transition};
+    use tamp_core::task::{TaskError, TaskPlan, Transition};
 
     fn bed() -> Testbed {
         let root = crate::repo_root();
@@ -440,6 +640,85 @@ mod testbed_tests {
         assert!(matches!(r, Err(TaskError::Timeout { .. })), "{r:?}");
         // one motion plan may run past the deadline by its own (iteration-capped) length
         assert!(elapsed < 0.02 + 0.3, "took {elapsed} s");
+    }
+
+    #[test]
+    fn the_failing_three_obstacle_scene_is_a_true_deadlock() {
+        // `bench-plan --trials 100 --obstacles 3`'s one failure (job 99): each obstacle
+        // alone has grasps, but with the other two in place the open fingers or the
+        // hand meet a neighbour in every one of them
+        let bed = bed();
+        let mut srng = Pcg64Mcg::seed_from_u64(99 ^ (3 << 32));
+        let obstacles =
+            random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
+        let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
+        let geometry = bed.geometry(&spec).expect("geometry");
+        let mut rng = Pcg64Mcg::seed_from_u64(1);
+        let c = census(&bed, &spec, &geometry, &mut rng);
+        assert_eq!(c.stuck, vec![0, 1, 2], "{:#?}", c.lines);
+        let state = TaskState::initial(&spec);
+        for i in 0..3 {
+            let mut alone = state.clone();
+            for (j, o) in alone.obstacles.iter_mut().enumerate() {
+                if j != i {
+                    *o = ObstacleState::Resting { pose: far_away() };
+                }
+            }
+            let n = grasp_funnel(&bed, &spec, &geometry, &alone, i, &mut rng);
+            assert!(n[5] > 0, "obstacle {i} alone: {n:?}");
+            let n = grasp_funnel(&bed, &spec, &geometry, &state, i, &mut rng);
+            assert!(n[1] > 0 && n[2] == 0, "obstacle {i} with the others: {n:?}");
+        }
+        // a solvable scene: every obstacle can be taken off in turn
+        let mut srng = Pcg64Mcg::seed_from_u64(3 << 32);
+        let obstacles =
+            random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
+        let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
+        let geometry = bed.geometry(&spec).expect("geometry");
+        let c = census(&bed, &spec, &geometry, &mut rng);
+        assert!(c.stuck.is_empty(), "{:#?}", c.lines);
+    }
+
+    #[test]
+    fn the_tool_rule_keeps_the_fingers_out_of_the_surface() {
+        let bed = bed();
+        let mut srng = Pcg64Mcg::seed_from_u64(3);
+        let mut obstacles = random_obstacles(&bed.scene, &[("A", 1)], &mut srng).expect("room");
+        obstacles[0].initial = tamp_core::Pose::translation(0.0, 0.0, 0.035);
+        let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
+        let geometry = bed.geometry(&spec).expect("geometry");
+        let state = TaskState::initial(&spec);
+        let size = spec.obstacles[0].size;
+        let tool_of = |normal_axis: usize, closing_axis: usize, tilt: f64| {
+            let mode = grasp_modes(&size, &spec.grasp)
+                .into_iter()
+                .map(|(m, _)| m)
+                .find(|m| {
+                    m.normal_axis == normal_axis && m.positive && m.closing_axis == closing_axis
+                })
+                .expect("mode");
+            let params = GraspParams {
+                mode,
+                tilt,
+                slide: 0.0,
+            };
+            spec.obstacles[0].initial * grasp_pose(&size, &params, &spec.grasp)
+        };
+        // from the top, closing along x: clear
+        assert!(geometry.grasp_clear(&state, 0, &tool_of(2, 0, 0.0)));
+        // from the side, closing up and down: a finger under the cube, in the surface
+        assert!(!geometry.grasp_clear(&state, 0, &tool_of(0, 2, 0.0)));
+        // from the side, closing across and tilted 45 deg from above: clear
+        let above = tool_of(0, 1, std::f64::consts::FRAC_PI_4);
+        let below = tool_of(0, 1, -std::f64::consts::FRAC_PI_4);
+        let (hi, lo) = if (above.rotation * Vector3::z()).z < (below.rotation * Vector3::z()).z {
+            (above, below)
+        } else {
+            (below, above)
+        };
+        assert!(geometry.grasp_clear(&state, 0, &hi), "approach from above");
+        // the same tilt from below puts the hand into the surface
+        assert!(!geometry.grasp_clear(&state, 0, &lo), "approach from below");
     }
 
     #[test]

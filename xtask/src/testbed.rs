@@ -14,8 +14,8 @@
 use anyhow::{Context, Result, anyhow};
 use feasibility_svm::ReachPredictor;
 use geom_gjk::{
-    ArmChecker, CheckerOptions, CollisionWorld, ObjectId, RobotCollider, RobotId, SweptBox,
-    TaskRules, ToolModel,
+    ArmChecker, CheckerOptions, CollisionWorld, ObjectFilter, ObjectId, RobotCollider, RobotId,
+    SweptBox, TaskRules, ToolModel,
 };
 use kin_urdf::{IkConfig, IkSolver, RobotModel};
 use motion_rrt::{StripConfig, StripPlanner as LinePlanner, ToolLineConstraint};
@@ -294,6 +294,10 @@ pub struct TestbedGeometry<'a> {
     margins: Inflate,
     /// With a height margin: the gripper arm against the surface raised by it.
     gripper_floor: Option<ArmChecker>,
+    /// The gripper's hand and fingers (the primitives rigidly attached to its tool
+    /// link), in the tool frame: the tool rule holds them against the table and the
+    /// surface as well as against the obstacles.
+    hand: Vec<(Pose, Arc<geom_gjk::Collider>)>,
 }
 
 /// How an obstacle box is modelled: `shrink` smaller on every side (a resting box does
@@ -341,6 +345,25 @@ impl Inflate {
             .collect();
         Shape::Convex { points }
     }
+}
+
+/// The primitives of `collider` rigidly attached to link `tool_link`, posed in that
+/// link's frame (measured at `q_ref`; they do not depend on it).
+fn tool_parts(
+    collider: &RobotCollider,
+    tool_link: usize,
+    q_ref: &[f64],
+) -> Result<Vec<(Pose, Arc<geom_gjk::Collider>)>> {
+    let kin = collider.kinematics();
+    let mut poses = vec![Pose::identity(); kin.num_links()];
+    kin.link_poses(q_ref, &mut poses)?;
+    let inv = poses[tool_link].inverse();
+    Ok(collider
+        .parts()
+        .iter()
+        .filter(|p| collider.rigidly_attached(p.link, tool_link))
+        .map(|p| (inv * poses[p.link] * p.origin, Arc::clone(&p.collider)))
+        .collect())
 }
 
 /// The table, the surface (lowered by `surface_drop`), both arms at home and the job's
@@ -532,6 +555,11 @@ impl<'a> TestbedGeometry<'a> {
         } else {
             None
         };
+        let hand = tool_parts(
+            &gripper.collider,
+            gripper.tool_link,
+            &spec.arms[ArmId::Gripper.index()].home,
+        )?;
         Ok(Self {
             bed,
             spec: spec.clone(),
@@ -544,6 +572,7 @@ impl<'a> TestbedGeometry<'a> {
             gap: scene.obstacles.min_gap.min(0.005),
             margins,
             gripper_floor,
+            hand,
         })
     }
 
@@ -695,8 +724,21 @@ impl TaskGeometry for TestbedGeometry<'_> {
 
     fn grasp_clear(&self, state: &TaskState, obstacle: usize, tool: &Pose) -> bool {
         let gripper = self.bed.arm(ArmId::Gripper);
-        // the hand must also stay above the surface
-        let above = tool.translation.z > self.bed.rules.surface_height();
+        // the hand and fingers must also stay clear of the table and the surface (a
+        // side grasp closing up and down would put a finger under the obstacle); the
+        // static objects are where the job's base world has them
+        let statics = ObjectFilter {
+            skip_movable: true,
+            ..Default::default()
+        };
+        let world = &self.worlds[ArmId::Gripper.index()];
+        let above = tool.translation.z > self.bed.rules.surface_height()
+            && self.hand.iter().all(|(local, c)| {
+                matches!(
+                    world.shape_within(c, &(tool * local), 0.0, statics),
+                    Ok(false)
+                )
+            });
         above
             && self
                 .world(state, ArmId::Gripper)
