@@ -339,6 +339,10 @@ pub struct ClearanceChecker {
     groups: Vec<(Vector3<f64>, f64, u32, u32)>,
     /// Per part: the range of its spheres.
     part_spheres: Vec<(u32, u32)>,
+    /// Per part: its group in `groups`.
+    part_group: Vec<u32>,
+    /// Per part that is a box: its origin in the link frame and half extents.
+    part_box: Vec<Option<(Pose, Vector3<f64>)>>,
     /// Per part: its link cover and, for spheres and capsules (a cylinder: the capsule
     /// around it), its core segment in the link frame and radius, used for self pairs.
     part_segments: Vec<(u32, Option<Segment>)>,
@@ -417,6 +421,8 @@ impl ClearanceChecker {
         let mut part_cover = vec![0u32; parts.len()];
         let mut part_spheres = vec![(0u32, 0u32); parts.len()];
         let mut part_segments = vec![(0u32, None); parts.len()];
+        let mut part_group = vec![0u32; parts.len()];
+        let mut part_box = vec![None; parts.len()];
         let mut links = Vec::new();
         for &l in &by_link {
             let start = sphere_local.len();
@@ -438,7 +444,11 @@ impl ClearanceChecker {
                 let gr = (s0..sphere_local.len())
                     .map(|k| (sphere_local[k] - gc).norm() + sphere_r[k])
                     .fold(0.0, f64::max);
+                part_group[i] = groups.len() as u32;
                 groups.push((gc, gr, s0 as u32, sphere_local.len() as u32));
+                if let Shape::Box { half_extents } = shape {
+                    part_box[i] = Some((*origin, *half_extents));
+                }
                 let seg = match shape {
                     Shape::Sphere { radius } => Some((0.0, *radius)),
                     Shape::Capsule {
@@ -553,6 +563,8 @@ impl ClearanceChecker {
             sphere_r,
             groups,
             part_spheres,
+            part_group,
+            part_box,
             part_segments,
             env,
             link_pairs,
@@ -605,6 +617,27 @@ impl ClearanceChecker {
         for g in lc.g0..lc.g1 {
             s.gc[g] = m * self.groups[g].0 + t;
         }
+    }
+
+    /// A lower bound of the distance between part `sp`'s covering spheres and the box
+    /// part `bp` (origin in its link frame, half extents), both placed.
+    fn spheres_to_box(&self, s: &Scratch, sp: usize, bp: usize, bx: &(Pose, Vector3<f64>)) -> f64 {
+        let link = self.links[self.part_segments[bp].0 as usize].link;
+        let pose = s.poses[link] * bx.0;
+        let shape = EnvShape::Box {
+            c: pose.translation.vector,
+            rot: pose.rotation.to_rotation_matrix().into_inner(),
+            half: bx.1,
+        };
+        let (k0, k1) = self.part_spheres[sp];
+        (k0 as usize..k1 as usize)
+            .map(|k| {
+                shape
+                    .core_dist2(&Vector3::new(s.cx[k], s.cy[k], s.cz[k]))
+                    .sqrt()
+                    - self.sphere_r[k]
+            })
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// The bounds at `q` into `out` (`num_bounds` values; entry `b` at most
@@ -691,10 +724,13 @@ impl ClearanceChecker {
                 self.place(s, ga);
                 self.place(s, gb);
                 for &(i, k) in &self.self_pairs[p0 as usize..p1 as usize] {
-                    let d = match (
-                        &self.part_segments[i as usize],
-                        &self.part_segments[k as usize],
-                    ) {
+                    let (i, k) = (i as usize, k as usize);
+                    let (gi, gk) = (self.part_group[i] as usize, self.part_group[k] as usize);
+                    let lb = (s.gc[gi] - s.gc[gk]).norm() - self.groups[gi].1 - self.groups[gk].1;
+                    if lb >= best {
+                        continue;
+                    }
+                    let d = match (&self.part_segments[i], &self.part_segments[k]) {
                         ((la, Some((a0, a1, ra))), (lb, Some((b0, b1, rb)))) => {
                             let (ma, ta) = (
                                 &s.rot[*la as usize],
@@ -712,24 +748,32 @@ impl ClearanceChecker {
                             ) - ra
                                 - rb
                         }
-                        _ => {
-                            let (a0, a1) = self.part_spheres[i as usize];
-                            let (b0, b1) = self.part_spheres[k as usize];
-                            let mut d = f64::INFINITY;
-                            for a in a0 as usize..a1 as usize {
-                                let ra = self.sphere_r[a];
-                                for k in b0 as usize..b1 as usize {
-                                    let (dx, dy, dz) =
-                                        (s.cx[a] - s.cx[k], s.cy[a] - s.cy[k], s.cz[a] - s.cz[k]);
-                                    d = d.min(
-                                        (dx * dx + dy * dy + dz * dz).sqrt()
-                                            - ra
-                                            - self.sphere_r[k],
-                                    );
+                        _ => match (&self.part_box[i], &self.part_box[k]) {
+                            // the other part's spheres against the box itself
+                            (Some(bx), _) => self.spheres_to_box(s, k, i, bx),
+                            (None, Some(bx)) => self.spheres_to_box(s, i, k, bx),
+                            (None, None) => {
+                                let (a0, a1) = self.part_spheres[i];
+                                let (b0, b1) = self.part_spheres[k];
+                                let mut d = f64::INFINITY;
+                                for a in a0 as usize..a1 as usize {
+                                    let ra = self.sphere_r[a];
+                                    for k in b0 as usize..b1 as usize {
+                                        let (dx, dy, dz) = (
+                                            s.cx[a] - s.cx[k],
+                                            s.cy[a] - s.cy[k],
+                                            s.cz[a] - s.cz[k],
+                                        );
+                                        d = d.min(
+                                            (dx * dx + dy * dy + dz * dz).sqrt()
+                                                - ra
+                                                - self.sphere_r[k],
+                                        );
+                                    }
                                 }
+                                d
                             }
-                            d
-                        }
+                        },
                     };
                     best = best.min(d);
                 }
