@@ -294,6 +294,11 @@ pub enum FailureCause {
     /// No grasp of this blocking obstacle was ever planned.
     #[error("obstacle `{0}` could never be grasped")]
     NoGrasp(String),
+    /// Every grasp of this blocking obstacle that was sampled failed the object / tool
+    /// rule: the hand or the open fingers would meet another obstacle or the surface
+    /// (with its neighbours where they are, the obstacle cannot be picked up).
+    #[error("every grasp of obstacle `{0}` met another obstacle or the surface")]
+    GraspBlocked(String),
     /// No free place on the surface for this obstacle passed the rules.
     #[error("no free place was found for obstacle `{0}`")]
     NoFreePlace(String),
@@ -323,6 +328,9 @@ struct Node {
 #[derive(Default)]
 struct Progress {
     grasped: Vec<u64>,
+    /// Grasps of each obstacle the object / tool rule looked at, and let through.
+    grasp_checked: Vec<u64>,
+    grasp_clear: Vec<u64>,
     place_passed: Vec<u64>,
     strip_wiped: Vec<u64>,
 }
@@ -479,6 +487,8 @@ impl<'a> TaskPlanner<'a> {
         let mut stats = TaskStats::default();
         let mut progress = Progress {
             grasped: vec![0; self.spec.obstacles.len()],
+            grasp_checked: vec![0; self.spec.obstacles.len()],
+            grasp_clear: vec![0; self.spec.obstacles.len()],
             place_passed: vec![0; self.spec.obstacles.len()],
             strip_wiped: vec![0; self.spec.strips.len()],
         };
@@ -629,6 +639,11 @@ impl<'a> TaskPlanner<'a> {
                     continue;
                 }
                 if progress.grasped[i] == 0 {
+                    // every grasp the tool rule looked at met something: the obstacle
+                    // is boxed in (by its neighbours, at the fingers' opening)
+                    if progress.grasp_checked[i] > 0 && progress.grasp_clear[i] == 0 {
+                        return FailureCause::GraspBlocked(o.name.clone());
+                    }
                     return FailureCause::NoGrasp(o.name.clone());
                 }
                 if progress.place_passed[i] == 0 {
@@ -946,6 +961,10 @@ impl<'a> TaskPlanner<'a> {
                 ok,
                 !matches!(t, Transition::Home { .. }),
             );
+            if let Transition::Grasp { obstacle, .. } = t {
+                progress.grasp_checked[*obstacle] += 1;
+                progress.grasp_clear[*obstacle] += u64::from(ok);
+            }
             if !ok {
                 return false;
             }
@@ -1557,5 +1576,123 @@ mod tests {
         // 4 top modes at weight 1 against 16 side modes at 0.25: even odds
         let f = f64::from(top) / f64::from(top + side);
         assert!((f - 0.5).abs() < 0.06, "top share {f}");
+    }
+
+    /// The double world with obstacle `boxed_in`'s every grasp blocked (as if its
+    /// neighbours stood where the open fingers go).
+    struct BoxedIn {
+        world: DoubleWorld,
+        boxed_in: usize,
+    }
+
+    impl TaskGeometry for BoxedIn {
+        fn motion_validator<'a>(
+            &'a self,
+            state: &TaskState,
+            arm: ArmId,
+        ) -> Box<dyn MotionValidator + 'a> {
+            self.world.motion_validator(state, arm)
+        }
+        fn contact_validator<'a>(
+            &'a self,
+            state: &TaskState,
+            arm: ArmId,
+            obstacle: usize,
+        ) -> Box<dyn MotionValidator + 'a> {
+            self.world.contact_validator(state, arm, obstacle)
+        }
+        fn place_clear(&self, state: &TaskState, obstacle: usize, pose: &Pose) -> bool {
+            self.world.place_clear(state, obstacle, pose)
+        }
+        fn grasp_clear(&self, state: &TaskState, obstacle: usize, tool: &Pose) -> bool {
+            obstacle != self.boxed_in && self.world.grasp_clear(state, obstacle, tool)
+        }
+        fn wiper_clear(&self, state: &TaskState, tool: &Pose) -> bool {
+            self.world.wiper_clear(state, tool)
+        }
+        fn strip_clear(&self, state: &TaskState, strip: usize, height: f64) -> bool {
+            self.world.strip_clear(state, strip, height)
+        }
+        fn obstacle_clear_of_strip(
+            &self,
+            obstacle: usize,
+            pose: &Pose,
+            strip: usize,
+            height: f64,
+        ) -> bool {
+            self.world
+                .obstacle_clear_of_strip(obstacle, pose, strip, height)
+        }
+    }
+
+    #[test]
+    fn an_obstacle_whose_every_grasp_is_blocked_is_named() {
+        let spec = double_spec(&[
+            ("A1", [0.05, 0.05, 0.05], 0.0, 0.1),
+            ("A2", [0.05, 0.05, 0.05], -0.1, -0.15),
+        ]);
+        let geometry = BoxedIn {
+            world: DoubleWorld::new(spec.clone()),
+            boxed_in: 1,
+        };
+        let flyer = FreeFlyer::default();
+        let arm = flyer.arm_models();
+        let strip = DoubleStripPlanner {
+            base: spec.arms[ArmId::Wiper.index()].base,
+        };
+        let timeout = Duration::from_millis(200);
+        let config = TaskPlannerConfig {
+            timeout,
+            ..Default::default()
+        };
+        let planner = TaskPlanner::new(
+            &spec,
+            [arm, arm],
+            &geometry,
+            &strip,
+            &TrapezoidTimer,
+            config,
+        );
+        let mut wiper = StraightLinePlanner {
+            limits: flyer.joint_limits().to_vec(),
+        };
+        let mut gripper = wiper.clone();
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(4);
+        let t0 = Instant::now();
+        match planner.plan(&mut [&mut wiper, &mut gripper], &mut rng) {
+            Err(TaskError::Timeout { cause, stats }) => {
+                assert_eq!(cause, FailureCause::GraspBlocked("A2".into()));
+                assert!(stats.object_tool.prunes > 0);
+            }
+            other => panic!("expected a timeout, got {other:?}"),
+        }
+        assert!(t0.elapsed() < timeout + Duration::from_millis(100));
+        // the blocking is the object / tool rule's finding: with that rule off the
+        // double's motion validators, which do not model it, let A2 be taken
+        let config = TaskPlannerConfig {
+            timeout,
+            rules: RuleSwitches {
+                object_tool: false,
+                ..RuleSwitches::ALL
+            },
+            ..Default::default()
+        };
+        let planner = TaskPlanner::new(
+            &spec,
+            [arm, arm],
+            &geometry,
+            &strip,
+            &TrapezoidTimer,
+            config,
+        );
+        assert!(
+            planner
+                .plan(&mut [&mut wiper, &mut gripper], &mut rng)
+                .is_ok_and(|p| {
+                    p.steps
+                        .iter()
+                        .any(|s| matches!(s.transition, Transition::Grasp { obstacle: 1, .. }))
+                })
+        );
     }
 }
