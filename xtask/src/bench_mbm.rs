@@ -528,3 +528,64 @@ pub fn run(args: Args) -> Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: Args,
+    }
+
+    fn scene(name: &str) -> Option<PathBuf> {
+        let p = crate::repo_root().join("../shared/bench/mbm").join(name);
+        p.exists().then_some(p)
+    }
+
+    #[test]
+    fn both_checkers_solve_and_pass_the_fine_check() {
+        let Some(path) = scene("panda_table_pick.json") else {
+            eprintln!("../shared/bench/mbm is not here: nothing to check");
+            return;
+        };
+        let (robot, names) = panda(&crate::repo_root()).expect("panda");
+        for checker in ["clearance", "steps"] {
+            let cli = Cli::try_parse_from([
+                "bench-mbm",
+                path.to_str().expect("path"),
+                "--limit",
+                "8",
+                "--checker",
+                checker,
+            ])
+            .expect("arguments");
+            let r = bench_file(&path, &cli.args, &robot, &names).expect("bench");
+            assert!(r.valid >= 3, "{checker}: {} valid", r.valid);
+            assert_eq!(r.solved, r.valid, "{checker}: every valid problem solved");
+            assert_eq!(r.fine_check_failures, 0, "{checker}: fine check");
+            assert!(r.path_len_median > 0.0);
+        }
+    }
+
+    #[test]
+    fn bad_problem_files_are_errors() {
+        let (robot, names) = panda(&crate::repo_root()).expect("panda");
+        let dir = std::env::temp_dir().join(format!("bench_mbm_test_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let bad = dir.join("bad.json");
+        std::fs::write(
+            &bad,
+            "{\"joints\": [\"a\"], \"scene\": \"x\", \"problems\": []}",
+        )
+        .expect("write");
+        let cli = Cli::try_parse_from(["bench-mbm", bad.to_str().expect("path")]).expect("args");
+        let e = bench_file(&bad, &cli.args, &robot, &names).expect_err("joint names differ");
+        assert!(e.to_string().contains("joints"), "{e}");
+        std::fs::write(&bad, "not json").expect("write");
+        assert!(bench_file(&bad, &cli.args, &robot, &names).is_err());
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
