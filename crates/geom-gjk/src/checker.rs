@@ -179,6 +179,37 @@ struct Scratch {
     q: Vec<f64>,
 }
 
+/// A run of self pairs between two groups: `(group a, group b, start, end)`.
+pub(crate) type PairRun = (u32, u32, u32, u32);
+
+/// Self pairs `(part, part)` sorted by the pair of groups `group_of` puts their parts in,
+/// and the runs of one group pair: `(group a, group b, start, end)`, `a <= b`.
+pub(crate) fn group_pairs(
+    pairs: &[(u32, u32)],
+    group_of: impl Fn(u32) -> u32,
+) -> (Vec<(u32, u32)>, Vec<PairRun>) {
+    let mut keyed: Vec<((u32, u32), (u32, u32))> = pairs
+        .iter()
+        .map(|&(i, k)| {
+            let (a, b) = (group_of(i), group_of(k));
+            ((a.min(b), a.max(b)), (i, k))
+        })
+        .collect();
+    keyed.sort_unstable();
+    let sorted = keyed.iter().map(|x| x.1).collect();
+    let mut runs = Vec::new();
+    let mut i = 0;
+    while i < keyed.len() {
+        let mut j = i;
+        while j < keyed.len() && keyed[j].0 == keyed[i].0 {
+            j += 1;
+        }
+        runs.push((keyed[i].0.0, keyed[i].0.1, i as u32, j as u32));
+        i = j;
+    }
+    (sorted, runs)
+}
+
 #[inline]
 fn core_of(s: &mut Scratch, i: usize, part: &Part) -> PlacedCore {
     let (m, t) = (&s.mats[part.link], &s.poses[part.link].translation.vector);
@@ -518,25 +549,7 @@ impl ArmChecker {
                 .position(|g| g.parts.contains(&part))
                 .unwrap_or(0) as u32
         };
-        let mut keyed: Vec<((u32, u32), (u32, u32))> = self_pairs
-            .iter()
-            .map(|&(i, k)| {
-                let (a, b) = (group_of(i), group_of(k));
-                ((a.min(b), a.max(b)), (i, k))
-            })
-            .collect();
-        keyed.sort_unstable();
-        let self_pairs: Vec<(u32, u32)> = keyed.iter().map(|x| x.1).collect();
-        let mut link_pairs = Vec::new();
-        let mut i = 0;
-        while i < keyed.len() {
-            let mut j = i;
-            while j < keyed.len() && keyed[j].0 == keyed[i].0 {
-                j += 1;
-            }
-            link_pairs.push((keyed[i].0.0, keyed[i].0.1, i as u32, j as u32));
-            i = j;
-        }
+        let (self_pairs, link_pairs) = group_pairs(&self_pairs, group_of);
         Ok(Self {
             robot_spans,
             link_groups,

@@ -38,8 +38,10 @@
 //! primitive, then the covering spheres). In open space a segment is certified by a few
 //! states instead of one per resolution step.
 
-use crate::checker::ArmChecker;
-use crate::collider::{FAST_PATH_EPSILON, point_segment_dist, segment_segment_dist};
+use crate::checker::{ArmChecker, group_pairs};
+use crate::collider::{
+    FAST_PATH_EPSILON, box_grid, point_segment_dist, segment_segment_dist, spaced_cover,
+};
 use crate::{Error, Result};
 use nalgebra::{Matrix3, Vector3};
 use std::cell::RefCell;
@@ -162,12 +164,8 @@ fn cover(shape: &Shape) -> Vec<(Vector3<f64>, f64)> {
                 .collect()
         } else {
             // a capsule: centres on the segment's end points and between
-            let n = ((2.0 * l / (0.5 * r)).ceil() as usize).max(1);
-            let s = 2.0 * l / n as f64;
-            let rr = (r * r + 0.25 * s * s).sqrt();
-            (0..=n)
-                .map(|i| (Vector3::new(0.0, 0.0, -l + i as f64 * s), rr))
-                .collect()
+            let z = Vector3::z() * l;
+            spaced_cover(-z, z, r, 0.5, usize::MAX - 1)
         }
     };
     match shape {
@@ -183,25 +181,7 @@ fn cover(shape: &Shape) -> Vec<(Vector3<f64>, f64)> {
         Shape::Box { half_extents: h } => {
             // near-cubic cells no larger than the smallest half extent, at most 6 a side
             let m = h.min();
-            let k = h.map(|x| ((2.0 * x / m).ceil() as usize).clamp(1, 6));
-            let cell = Vector3::new(h.x / k.x as f64, h.y / k.y as f64, h.z / k.z as f64);
-            let r = cell.norm();
-            let mut out = Vec::with_capacity(k.x * k.y * k.z);
-            for i in 0..k.x {
-                for j in 0..k.y {
-                    for l in 0..k.z {
-                        out.push((
-                            Vector3::new(
-                                -h.x + (2 * i + 1) as f64 * cell.x,
-                                -h.y + (2 * j + 1) as f64 * cell.y,
-                                -h.z + (2 * l + 1) as f64 * cell.z,
-                            ),
-                            r,
-                        ));
-                    }
-                }
-            }
-            out
+            box_grid(h, &h.map(|x| ((2.0 * x / m).ceil() as usize).clamp(1, 6)))
         }
         Shape::Convex { .. } => vec![(Vector3::zeros(), shape.bounding_radius())],
     }
@@ -508,26 +488,8 @@ impl ClearanceChecker {
                 }
             })
             .collect();
-        let mut keyed: Vec<((u32, u32), (u32, u32))> = checker
-            .self_pairs_view()
-            .iter()
-            .map(|&(i, k)| {
-                let (a, b) = (part_cover[i as usize], part_cover[k as usize]);
-                ((a.min(b), a.max(b)), (i, k))
-            })
-            .collect();
-        keyed.sort_unstable();
-        let self_pairs: Vec<(u32, u32)> = keyed.iter().map(|x| x.1).collect();
-        let mut link_pairs = Vec::new();
-        let mut i = 0;
-        while i < keyed.len() {
-            let mut j = i;
-            while j < keyed.len() && keyed[j].0 == keyed[i].0 {
-                j += 1;
-            }
-            link_pairs.push((keyed[i].0.0, keyed[i].0.1, i as u32, j as u32));
-            i = j;
-        }
+        let (self_pairs, link_pairs) =
+            group_pairs(checker.self_pairs_view(), |i| part_cover[i as usize]);
         // How far joint j can move a point of link cover l (0: it does not move it).
         let link_coef = |l: &LinkCover, j: usize| -> f64 {
             match model.chain_distance(j, l.link) {

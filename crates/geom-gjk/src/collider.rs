@@ -100,12 +100,25 @@ impl std::fmt::Debug for Collider {
 /// Covering spheres of the segment `a`-`b` inflated by `r`: `n` centres spaced `s`
 /// apart with radius `sqrt(r^2 + (s/2)^2)`, at most 15 % larger than `r`.
 fn segment_cover(a: Vector3<f64>, b: Vector3<f64>, r: f64) -> Vec<(Vector3<f64>, f64)> {
+    // spacing s with s/2 <= 0.57 r keeps the radius within 1.15 r
+    spaced_cover(a, b, r, 1.14, 32)
+}
+
+/// Covering spheres of the segment `a`-`b` inflated by `r`, centres on both end points
+/// and between, at most `spacing * r` apart (and at most `max_gaps` gaps), each of
+/// radius `sqrt(r^2 + (s/2)^2)`.
+pub(crate) fn spaced_cover(
+    a: Vector3<f64>,
+    b: Vector3<f64>,
+    r: f64,
+    spacing: f64,
+    max_gaps: usize,
+) -> Vec<(Vector3<f64>, f64)> {
     let len = (b - a).norm();
     if len <= 1e-12 {
         return vec![(a, r)];
     }
-    // spacing s with s/2 <= 0.57 r keeps the radius within 1.15 r
-    let n = ((len / (1.14 * r)).ceil() as usize).clamp(1, 32) + 1;
+    let n = ((len / (spacing * r)).ceil() as usize).clamp(1, max_gaps) + 1;
     let s = len / (n - 1) as f64;
     let rr = (r * r + 0.25 * s * s).sqrt();
     (0..n)
@@ -117,7 +130,12 @@ fn segment_cover(a: Vector3<f64>, b: Vector3<f64>, r: f64) -> Vec<(Vector3<f64>,
 /// axis), one sphere per cell through the cell's corners.
 fn box_cover(h: Vector3<f64>) -> Vec<(Vector3<f64>, f64)> {
     let m = h.min();
-    let k = h.map(|x| ((x / m).round() as usize).clamp(1, 4));
+    box_grid(&h, &h.map(|x| ((x / m).round() as usize).clamp(1, 4)))
+}
+
+/// Covering spheres of the box `[-h, h]` on a grid of `k` cells a side: one sphere per
+/// cell through the cell's corners.
+pub(crate) fn box_grid(h: &Vector3<f64>, k: &Vector3<usize>) -> Vec<(Vector3<f64>, f64)> {
     let cell = Vector3::new(h.x / k.x as f64, h.y / k.y as f64, h.z / k.z as f64);
     let r = cell.norm();
     let mut out = Vec::with_capacity(k.x * k.y * k.z);
