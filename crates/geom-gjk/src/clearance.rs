@@ -11,7 +11,9 @@
 //!   `sqrt(r^2 + (s/2)^2)`, at most 3.1 % larger than `r`; a box a grid of near-cubic
 //!   cells; a hull its bounding sphere), so the spheres contain every primitive;
 //! - environment items are exact: the distance from a point to a sphere, box, capsule
-//!   or cylinder in closed form (a convex hull: its bounding sphere);
+//!   or cylinder in closed form (a convex hull: its bounding sphere); a sphere or
+//!   capsule of the arm is taken whole against spheres, capsules and boxes (segment
+//!   distances, exact), its covering spheres only against cylinders and hulls;
 //! - self pairs: capsule-capsule segment distance where both primitives are spheres,
 //!   capsules or cylinders (a cylinder inside its capsule), covering spheres otherwise.
 //!
@@ -105,6 +107,28 @@ impl EnvShape {
         }
     }
 
+    /// Squared distance from the segment `a`-`b` to the shape's core, where it has a
+    /// closed form (not for cylinders).
+    #[inline(always)]
+    fn segment_core_dist2(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> Option<f64> {
+        match self {
+            EnvShape::Sphere { c, .. } => {
+                let d = point_segment_dist(c, a, b);
+                Some(d * d)
+            }
+            EnvShape::Box { c, rot, half } => Some(segment_box_dist2(
+                &rot.tr_mul(&(a - c)),
+                &rot.tr_mul(&(b - c)),
+                half,
+            )),
+            EnvShape::Capsule { a: p, b: q, .. } => {
+                let d = segment_segment_dist(a, b, p, q);
+                Some(d * d)
+            }
+            EnvShape::Cylinder { .. } => None,
+        }
+    }
+
     /// How far the shape extends beyond its core.
     #[inline]
     fn inflation(&self) -> f64 {
@@ -120,6 +144,70 @@ impl EnvShape {
     fn point_dist(&self, p: &Vector3<f64>) -> f64 {
         self.core_dist2(p).sqrt() - self.inflation()
     }
+}
+
+/// Squared distance between the segment `p`-`q` and the box `[-h, h]` (box frame).
+///
+/// The squared distance along the segment, `f(t) = sum_i max(|x_i(t)| - h_i, 0)^2`,
+/// is convex and a quadratic between the (at most six) parameters where a coordinate
+/// crosses a face plane; the minimum is the least of the pieces' minima.
+fn segment_box_dist2(p: &Vector3<f64>, q: &Vector3<f64>, h: &Vector3<f64>) -> f64 {
+    let d = q - p;
+    let mut ts = [0.0f64; 8];
+    let mut n = 0;
+    ts[n] = 0.0;
+    n += 1;
+    ts[n] = 1.0;
+    n += 1;
+    for i in 0..3 {
+        if d[i] != 0.0 {
+            for face in [-h[i], h[i]] {
+                let t = (face - p[i]) / d[i];
+                if t > 0.0 && t < 1.0 {
+                    ts[n] = t;
+                    n += 1;
+                }
+            }
+        }
+    }
+    let ts = &mut ts[..n];
+    ts.sort_unstable_by(f64::total_cmp);
+    let f = |t: f64| -> f64 {
+        (0..3)
+            .map(|i| {
+                let e = ((p[i] + t * d[i]).abs() - h[i]).max(0.0);
+                e * e
+            })
+            .sum()
+    };
+    let mut best = f(0.0).min(f(1.0));
+    for w in ts.windows(2) {
+        let (t0, t1) = (w[0], w[1]);
+        if t1 <= t0 {
+            continue;
+        }
+        let tm = 0.5 * (t0 + t1);
+        // on this piece each coordinate is inside its slab or beyond one fixed face
+        let (mut num, mut den) = (0.0, 0.0);
+        for i in 0..3 {
+            let x = p[i] + tm * d[i];
+            let face = if x > h[i] {
+                h[i]
+            } else if x < -h[i] {
+                -h[i]
+            } else {
+                continue;
+            };
+            num -= (p[i] - face) * d[i];
+            den += d[i] * d[i];
+        }
+        if den > 0.0 {
+            best = best.min(f((num / den).clamp(t0, t1)));
+        } else {
+            best = best.min(f(tm));
+        }
+    }
+    best
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -317,6 +405,9 @@ pub struct ClearanceChecker {
     /// Per part, grouped by link cover: a sphere around its covering spheres (centre
     /// in the link frame, radius) and the range of its spheres.
     groups: Vec<(Vector3<f64>, f64, u32, u32)>,
+    /// Per group: the part's core segment (link frame) and radius where the part is a
+    /// sphere or a capsule (its distance to most shapes has a closed form).
+    group_seg: Vec<Option<Segment>>,
     /// Per part: the range of its spheres.
     part_spheres: Vec<(u32, u32)>,
     /// Per part: its group in `groups`.
@@ -398,6 +489,7 @@ impl ClearanceChecker {
         by_link.dedup();
         let (mut sphere_local, mut sphere_r) = (Vec::new(), Vec::new());
         let mut groups: Vec<(Vector3<f64>, f64, u32, u32)> = Vec::new();
+        let mut group_seg: Vec<Option<Segment>> = Vec::new();
         let mut part_cover = vec![0u32; parts.len()];
         let mut part_spheres = vec![(0u32, 0u32); parts.len()];
         let mut part_segments = vec![(0u32, None); parts.len()];
@@ -426,6 +518,17 @@ impl ClearanceChecker {
                     .fold(0.0, f64::max);
                 part_group[i] = groups.len() as u32;
                 groups.push((gc, gr, s0 as u32, sphere_local.len() as u32));
+                group_seg.push(match shape {
+                    Shape::Sphere { radius } => Some((gc, gc, *radius)),
+                    Shape::Capsule {
+                        half_length,
+                        radius,
+                    } => {
+                        let end = |z: f64| (origin * nalgebra::Point3::new(0.0, 0.0, z)).coords;
+                        Some((end(-half_length), end(*half_length), *radius))
+                    }
+                    _ => None,
+                });
                 if let Shape::Box { half_extents } = shape {
                     part_box[i] = Some((*origin, *half_extents));
                 }
@@ -524,6 +627,7 @@ impl ClearanceChecker {
             sphere_local,
             sphere_r,
             groups,
+            group_seg,
             part_spheres,
             part_group,
             part_box,
@@ -657,6 +761,14 @@ impl ClearanceChecker {
                         let t = best + e.inflation + gr;
                         if t <= 0.0 || e.shape.core_dist2(&s.gc[g]) >= t * t {
                             continue;
+                        }
+                        if let Some((a, b, r)) = &self.group_seg[g] {
+                            let (m, t) = (&s.rot[li], s.poses[lc.link].translation.vector);
+                            if let Some(d2) = e.shape.segment_core_dist2(&(m * a + t), &(m * b + t))
+                            {
+                                best = best.min(d2.sqrt() - e.inflation - r);
+                                continue;
+                            }
                         }
                         for k in k0 as usize..k1 as usize {
                             let rk = e.inflation + self.sphere_r[k];
@@ -1013,6 +1125,58 @@ mod tests {
                 assert!(reach <= 1.05 * limit, "{shape:?}: {reach}");
             }
         }
+    }
+
+    #[test]
+    fn segment_box_distance_matches_parry() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        let half = Vector3::new(0.2, 0.05, 0.1);
+        let cuboid =
+            parry3d_f64::shape::Cuboid::new(parry3d_f64::math::Vector::new(half.x, half.y, half.z));
+        let mut near = 0;
+        for _ in 0..5000 {
+            let mut pt = || {
+                Vector3::new(
+                    rng.random_range(-0.4..0.4),
+                    rng.random_range(-0.3..0.3),
+                    rng.random_range(-0.3..0.3),
+                )
+            };
+            let (p, q) = (pt(), pt());
+            let ours = segment_box_dist2(&p, &q, &half).sqrt();
+            let mid = 0.5 * (p + q);
+            let axis = q - p;
+            let len = axis.norm();
+            let seg_pose = Pose::from_parts(
+                nalgebra::Translation3::from(mid),
+                nalgebra::UnitQuaternion::rotation_between(&Vector3::z(), &axis).unwrap_or_else(
+                    || {
+                        nalgebra::UnitQuaternion::from_axis_angle(
+                            &Vector3::x_axis(),
+                            std::f64::consts::PI,
+                        )
+                    },
+                ),
+            );
+            let capsule = parry3d_f64::shape::Capsule::new_z(0.5 * len, 1e-12);
+            let d = parry3d_f64::query::distance(
+                &crate::collider::to_parry(&seg_pose),
+                &capsule,
+                &crate::collider::to_parry(&Pose::identity()),
+                &cuboid,
+            )
+            .expect("distance")
+            .distance;
+            assert!(ours <= d + 1e-9, "ours {ours} > parry {d} for {p:?} {q:?}");
+            if d > 1e-6 {
+                near += usize::from(d < 0.05);
+                assert!(
+                    (ours - d).abs() < 1e-6,
+                    "ours {ours}, parry {d} for {p:?} {q:?}"
+                );
+            }
+        }
+        assert!(near > 100, "{near} segments near the box");
     }
 
     #[test]
