@@ -727,7 +727,8 @@ impl ClearanceChecker {
         self.kin.link_poses(q, &mut s.poses)?;
         let nlc = self.links.len();
         let ns = self.sphere_r.len();
-        if s.placed.len() != nlc || s.cx.len() != ns {
+        // the scratch is shared by every checker on this thread: sized for this one
+        if s.placed.len() != nlc || s.cx.len() != ns || s.gc.len() != self.groups.len() {
             s.placed = vec![0; nlc];
             s.generation = 0;
             s.cx.resize(ns, 0.0);

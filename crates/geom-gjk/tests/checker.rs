@@ -475,3 +475,20 @@ fn clearance_checker_rejects_bad_input() {
     assert!(!c.check_motion(&q, &[0.0; 5]).is_valid());
     assert!(!c.check_motion(&q, &[f64::INFINITY; 6]).is_valid());
 }
+
+#[test]
+fn clearance_checkers_of_different_worlds_share_a_thread() {
+    // the same arm with and without a carried box: other sizes of the thread's scratch
+    let (w, a, _) = cluttered_world();
+    let (wc, ac) = cluttered_world_carrying();
+    let plain = ClearanceChecker::new(&w, a, CheckerOptions::default()).expect("checker");
+    let carrying = ClearanceChecker::new(&wc, ac, CheckerOptions::default()).expect("checker");
+    let exact_plain = ArmChecker::new(&w, a, CheckerOptions::default()).expect("checker");
+    let exact_carrying = ArmChecker::new(&wc, ac, CheckerOptions::default()).expect("checker");
+    let mut rng = Pcg64::seed_from_u64(14);
+    for _ in 0..500 {
+        let q = random_q(&mut rng, 6);
+        assert_eq!(plain.is_valid(&q), exact_plain.is_valid(&q));
+        assert_eq!(carrying.is_valid(&q), exact_carrying.is_valid(&q));
+    }
+}
