@@ -1,10 +1,11 @@
 //! Per-query prediction time of the fast f32 path (dispatched to the CPU's vector
 //! unit, and on the baseline target) and the f64 reference path, for
 //! models of 1,000 to 4,000 support vectors in the 7-column sin/cos encoding, and of
-//! the committed models (`assets/models/*-reach.json`) from tool pose to answer.
+//! the committed models (`assets/models/*-reach.json`) from tool pose to answer
+//! (all poses; only those the fast path answers alone; the feature encoding alone).
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use feasibility_svm::{FastRbf, RbfSvm, ReachPredictor, Scaler};
+use feasibility_svm::{AnswerPath, FastRbf, RbfSvm, ReachPredictor, Scaler};
 use nalgebra::{Isometry3, Vector3};
 use std::hint::black_box;
 use tamp_core::FeasibilityPredictor;
@@ -71,10 +72,29 @@ fn bench(c: &mut Criterion) {
             .collect();
         let mut i = 0;
         let id = format!("{robot}_{}sv", p.n_sv());
-        g.bench_function(BenchmarkId::new("pose_to_answer", id), |b| {
+        g.bench_function(BenchmarkId::new("pose_to_answer", &id), |b| {
             b.iter(|| {
                 i = (i + 1) % poses.len();
                 black_box(p.predict(black_box(&poses[i])))
+            })
+        });
+        // Poses the fast path answers alone (its bound decides): the time of the
+        // common case, without the rare reference-path answers.
+        let decided: Vec<Isometry3<f64>> = poses
+            .iter()
+            .copied()
+            .filter(|q| p.predict_certified(q).1 == AnswerPath::Fast)
+            .collect();
+        g.bench_function(BenchmarkId::new("pose_to_answer_fast_only", &id), |b| {
+            b.iter(|| {
+                i = (i + 1) % decided.len();
+                black_box(p.predict(black_box(&decided[i])))
+            })
+        });
+        g.bench_function(BenchmarkId::new("encode_pose", &id), |b| {
+            b.iter(|| {
+                i = (i + 1) % poses.len();
+                black_box(p.encode_pose(black_box(&poses[i])))
             })
         });
     }

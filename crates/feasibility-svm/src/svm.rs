@@ -373,14 +373,28 @@ impl FastRbf {
                 (scaled, sq, *c as f32)
             })
             .collect();
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&a, &b| rows[a].1.total_cmp(&rows[b].1).then(a.cmp(&b)));
-        let blocks = n.div_ceil(LANES).max(1);
+        // Positive coefficients first, then negative ones, each sorted by norm
+        // (ties by index: deterministic); the negative ones start a new group, so
+        // that every group's terms share a sign and |lane sum| = sum of |terms|.
+        let by_norm = |v: &mut Vec<usize>| {
+            v.sort_by(|&a, &b| rows[a].1.total_cmp(&rows[b].1).then(a.cmp(&b)));
+        };
+        let (mut pos, mut neg): (Vec<usize>, Vec<usize>) = (0..n).partition(|&i| rows[i].2 >= 0.0);
+        by_norm(&mut pos);
+        by_norm(&mut neg);
+        let group = LANES * FLUSH_BLOCKS;
+        let neg_start = pos.len().div_ceil(group) * group;
+        let slots = (neg_start + neg.len()).div_ceil(group).max(1) * group;
+        let blocks = slots / LANES;
         let stride = (dim + 1) * LANES;
         let mut sv = vec![0.0f32; blocks * stride];
         let mut coef = vec![0.0f32; blocks * LANES];
-        let mut group_norm = vec![0.0f64; blocks.div_ceil(FLUSH_BLOCKS)];
-        for (i, &src) in order.iter().enumerate() {
+        let mut group_norm = vec![0.0f64; blocks / FLUSH_BLOCKS];
+        let placed = pos
+            .iter()
+            .enumerate()
+            .chain(neg.iter().enumerate().map(|(k, i)| (neg_start + k, i)));
+        for (i, &src) in placed {
             let (row, sq, c) = &rows[src];
             let (b, l) = (i / LANES, i % LANES);
             for (k, v) in row.iter().enumerate() {
@@ -475,17 +489,19 @@ impl FastRbf {
         let z2 = &z2[..dim];
         let (zn, dz, zzf) = (zn2.sqrt(), dz2.sqrt(), f64::from(zz));
         let (g_sum, g_zz, g_acc) = (gamma_n(dim + 4), gamma_n(dim), gamma_n(FLUSH_BLOCKS + 1));
-        let mut total = 0.0f64;
-        let (mut err, mut abs_total) = (0.0f64, 0.0f64);
+        // Per-lane f64 sums (vector adds; one tree reduction at the end): the
+        // decision value, sum |coef| e, and its error-weighted version.
+        let mut total = [0.0f64; LANES];
+        let mut abs_total = [0.0f64; LANES];
+        let mut err = [0.0f64; LANES];
         let stride = (dim + 1) * LANES;
-        for ((group_sv, group_coef), &s) in self
+        for (g, (group_sv, group_coef)) in self
             .sv
             .chunks(stride * FLUSH_BLOCKS)
             .zip(self.coef.chunks(LANES * FLUSH_BLOCKS))
-            .zip(&self.group_norm)
+            .enumerate()
         {
             let mut acc = [0.0f32; LANES];
-            let mut abs = [0.0f32; LANES];
             for (block, coef) in group_sv
                 .chunks_exact(stride)
                 .zip(group_coef.chunks_exact(LANES))
@@ -501,18 +517,16 @@ impl FastRbf {
                         t[l] += col[l] * zk;
                     }
                 }
-                let e = exp2_lanes_impl(&t);
+                let e = exp2_lanes(&t);
                 let coef = as_lanes(coef);
                 for l in 0..LANES {
                     acc[l] += coef[l] * e[l];
                 }
-                for l in 0..LANES {
-                    abs[l] += coef[l].abs() * e[l];
-                }
             }
-            total += acc.iter().map(|v| f64::from(*v)).sum::<f64>();
-            let a = abs.iter().map(|v| f64::from(*v)).sum::<f64>();
-            abs_total += a;
+            // (An opaque copy: keeps the lane sums out of the loop's vectorisation,
+            // which otherwise falls apart into scalar lanes.)
+            let acc = std::hint::black_box(acc);
+            let s = self.group_norm.get(g).copied().unwrap_or(f64::INFINITY);
             // Absolute error of the exponents of this group (see the type's docs).
             let ds = dz + U32 * s;
             let dt = g_sum * (s * s + zzf + 2.0 * zn * s)
@@ -528,8 +542,17 @@ impl FastRbf {
             };
             // Relative to the computed terms (k <= e / (1 - rel)), plus the products'
             // and the lane sums' rounding.
-            err += a * (rel / (1.0 - rel) + g_acc);
+            let factor = rel / (1.0 - rel) + g_acc;
+            // Every term of a group has the sign of its coefficients, so |lane sum|
+            // is the lane's sum of |coef| e.
+            for l in 0..LANES {
+                let v = f64::from(acc[l]);
+                total[l] += v;
+                abs_total[l] += v.abs();
+                err[l] += v.abs() * factor;
+            }
         }
+        let (total, err, abs_total) = (tree_sum(total), tree_sum(err), tree_sum(abs_total));
         // The f32 sum of |coef| e undercounts by at most g_acc (+ margin); clamped
         // exponents (t < -125) are off by at most 2^-124 |coef|; the reference's own
         // f64 rounding is far below 1e-9 of the sum.
@@ -561,6 +584,19 @@ impl pulp::WithSimd for Decide<'_> {
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> BoundedDecision {
         self.rbf.decision_lanes(self.x)
     }
+}
+
+/// The sum of the lanes by halving (vector adds, a fixed order).
+#[inline(always)]
+fn tree_sum(mut v: [f64; LANES]) -> f64 {
+    let mut w = LANES / 2;
+    while w > 0 {
+        for l in 0..w {
+            v[l] += v[l + w];
+        }
+        w /= 2;
+    }
+    v[0]
 }
 
 /// A slice of exactly `LANES` values as an array (the chunking guarantees the length).
