@@ -219,6 +219,25 @@ struct EnvItem {
 /// A segment (end points in a link frame) and a radius: a capsule.
 type Segment = (Vector3<f64>, Vector3<f64>, f64);
 
+/// One primitive of the arm (or a carried object) in its link's frame.
+#[derive(Debug, Clone)]
+struct Group {
+    /// Its link cover.
+    cover: u32,
+    /// A sphere around its covering spheres.
+    center: Vector3<f64>,
+    radius: f64,
+    /// The range of its covering spheres.
+    k0: u32,
+    k1: u32,
+    /// Its core segment and radius: spheres and capsules (`exact`), and the capsule
+    /// around a cylinder (a bound, for self pairs only).
+    seg: Option<Segment>,
+    exact: bool,
+    /// A box: its origin and half extents.
+    boxed: Option<(Pose, Vector3<f64>)>,
+}
+
 /// One link's covering spheres (link frame) with a sphere around them.
 #[derive(Debug, Clone)]
 struct LinkCover {
@@ -319,8 +338,12 @@ struct Scratch {
     cz: Vec<f64>,
     /// Link cover spheres in the base frame.
     lc: Vec<Vector3<f64>>,
-    /// Part group centres in the base frame (placed with their link).
+    /// Per group, placed with its link: its centre and segment end points in the base
+    /// frame; and the generation its spheres were placed in.
     gc: Vec<Vector3<f64>>,
+    sa: Vec<Vector3<f64>>,
+    sb: Vec<Vector3<f64>>,
+    gplaced: Vec<u64>,
     placed: Vec<u64>,
     generation: u64,
     rot: Vec<Matrix3<f64>>,
@@ -402,21 +425,10 @@ pub struct ClearanceChecker {
     /// Covering spheres in link frames, grouped by link cover.
     sphere_local: Vec<Vector3<f64>>,
     sphere_r: Vec<f64>,
-    /// Per part, grouped by link cover: a sphere around its covering spheres (centre
-    /// in the link frame, radius) and the range of its spheres.
-    groups: Vec<(Vector3<f64>, f64, u32, u32)>,
-    /// Per group: the part's core segment (link frame) and radius where the part is a
-    /// sphere or a capsule (its distance to most shapes has a closed form).
-    group_seg: Vec<Option<Segment>>,
-    /// Per part: the range of its spheres.
-    part_spheres: Vec<(u32, u32)>,
+    /// One per part, grouped by link cover.
+    groups: Vec<Group>,
     /// Per part: its group in `groups`.
     part_group: Vec<u32>,
-    /// Per part that is a box: its origin in the link frame and half extents.
-    part_box: Vec<Option<(Pose, Vector3<f64>)>>,
-    /// Per part: its link cover and, for spheres and capsules (a cylinder: the capsule
-    /// around it), its core segment in the link frame and radius, used for self pairs.
-    part_segments: Vec<(u32, Option<Segment>)>,
     env: Vec<EnvItem>,
     /// Self pairs grouped by link cover pair: `(cover a, cover b, start, end)` into
     /// `self_pairs` (part indices).
@@ -488,13 +500,9 @@ impl ClearanceChecker {
         by_link.sort_unstable();
         by_link.dedup();
         let (mut sphere_local, mut sphere_r) = (Vec::new(), Vec::new());
-        let mut groups: Vec<(Vector3<f64>, f64, u32, u32)> = Vec::new();
-        let mut group_seg: Vec<Option<Segment>> = Vec::new();
+        let mut groups: Vec<Group> = Vec::new();
         let mut part_cover = vec![0u32; parts.len()];
-        let mut part_spheres = vec![(0u32, 0u32); parts.len()];
-        let mut part_segments = vec![(0u32, None); parts.len()];
         let mut part_group = vec![0u32; parts.len()];
-        let mut part_box = vec![None; parts.len()];
         let mut links = Vec::new();
         for &l in &by_link {
             let start = sphere_local.len();
@@ -511,46 +519,37 @@ impl ClearanceChecker {
                     sphere_r.push(r);
                 }
                 part_cover[i] = links.len() as u32;
-                part_spheres[i] = (s0 as u32, sphere_local.len() as u32);
-                let gc = origin.translation.vector;
-                let gr = (s0..sphere_local.len())
-                    .map(|k| (sphere_local[k] - gc).norm() + sphere_r[k])
+                let center = origin.translation.vector;
+                let radius = (s0..sphere_local.len())
+                    .map(|k| (sphere_local[k] - center).norm() + sphere_r[k])
                     .fold(0.0, f64::max);
-                part_group[i] = groups.len() as u32;
-                groups.push((gc, gr, s0 as u32, sphere_local.len() as u32));
-                group_seg.push(match shape {
-                    Shape::Sphere { radius } => Some((gc, gc, *radius)),
+                let (seg, exact) = match shape {
+                    Shape::Sphere { radius } => (Some((0.0, *radius)), true),
                     Shape::Capsule {
                         half_length,
                         radius,
-                    } => {
-                        let end = |z: f64| (origin * nalgebra::Point3::new(0.0, 0.0, z)).coords;
-                        Some((end(-half_length), end(*half_length), *radius))
-                    }
-                    _ => None,
-                });
-                if let Shape::Box { half_extents } = shape {
-                    part_box[i] = Some((*origin, *half_extents));
-                }
-                let seg = match shape {
-                    Shape::Sphere { radius } => Some((0.0, *radius)),
-                    Shape::Capsule {
+                    } => (Some((*half_length, *radius)), true),
+                    Shape::Cylinder {
                         half_length,
                         radius,
-                    }
-                    | Shape::Cylinder {
-                        half_length,
-                        radius,
-                    } => Some((*half_length, *radius)),
-                    _ => None,
+                    } => (Some((*half_length, *radius)), false),
+                    _ => (None, false),
                 };
-                part_segments[i] = (
-                    links.len() as u32,
-                    seg.map(|(h, r)| {
-                        let end = |z: f64| (origin * nalgebra::Point3::new(0.0, 0.0, z)).coords;
-                        (end(-h), end(h), r)
-                    }),
-                );
+                let end = |z: f64| (origin * nalgebra::Point3::new(0.0, 0.0, z)).coords;
+                part_group[i] = groups.len() as u32;
+                groups.push(Group {
+                    cover: links.len() as u32,
+                    center,
+                    radius,
+                    k0: s0 as u32,
+                    k1: sphere_local.len() as u32,
+                    seg: seg.map(|(h, r)| (end(-h), end(h), r)),
+                    exact,
+                    boxed: match shape {
+                        Shape::Box { half_extents } => Some((*origin, *half_extents)),
+                        _ => None,
+                    },
+                });
             }
             let end = sphere_local.len();
             let (mut lo, mut hi) = (
@@ -627,11 +626,7 @@ impl ClearanceChecker {
             sphere_local,
             sphere_r,
             groups,
-            group_seg,
-            part_spheres,
             part_group,
-            part_box,
-            part_segments,
             env,
             link_pairs,
             self_pairs,
@@ -665,7 +660,8 @@ impl ClearanceChecker {
                 .all(|(x, l)| x.is_finite() && l.contains(*x))
     }
 
-    /// Places link cover `li`'s spheres (once per generation).
+    /// Places link cover `li`'s groups: their centres and segments (once per
+    /// generation).
     #[inline]
     fn place(&self, s: &mut Scratch, li: usize) {
         if s.placed[li] == s.generation {
@@ -674,29 +670,53 @@ impl ClearanceChecker {
         s.placed[li] = s.generation;
         let lc = &self.links[li];
         let (m, t) = (&s.rot[li], s.poses[lc.link].translation.vector);
-        for k in lc.start..lc.end {
+        for g in lc.g0..lc.g1 {
+            let group = &self.groups[g];
+            s.gc[g] = m * group.center + t;
+            if let Some((a, b, _)) = &group.seg {
+                s.sa[g] = m * a + t;
+                s.sb[g] = m * b + t;
+            }
+        }
+    }
+
+    /// Places group `g`'s covering spheres (once per generation; its link placed).
+    #[inline]
+    fn place_spheres(&self, s: &mut Scratch, g: usize) {
+        if s.gplaced[g] == s.generation {
+            return;
+        }
+        s.gplaced[g] = s.generation;
+        let group = &self.groups[g];
+        let li = group.cover as usize;
+        let (m, t) = (&s.rot[li], s.poses[self.links[li].link].translation.vector);
+        for k in group.k0 as usize..group.k1 as usize {
             let c = m * self.sphere_local[k] + t;
             s.cx[k] = c.x;
             s.cy[k] = c.y;
             s.cz[k] = c.z;
         }
-        for g in lc.g0..lc.g1 {
-            s.gc[g] = m * self.groups[g].0 + t;
-        }
     }
 
-    /// A lower bound of the distance between part `sp`'s covering spheres and the box
-    /// part `bp` (origin in its link frame, half extents), both placed.
-    fn spheres_to_box(&self, s: &Scratch, sp: usize, bp: usize, bx: &(Pose, Vector3<f64>)) -> f64 {
-        let link = self.links[self.part_segments[bp].0 as usize].link;
+    /// A lower bound of the distance between group `sg`'s covering spheres and the box
+    /// `bx` (origin in the link frame of group `bg`, half extents), both placed.
+    fn spheres_to_box(
+        &self,
+        s: &mut Scratch,
+        sg: usize,
+        bg: usize,
+        bx: &(Pose, Vector3<f64>),
+    ) -> f64 {
+        self.place_spheres(s, sg);
+        let link = self.links[self.groups[bg].cover as usize].link;
         let pose = s.poses[link] * bx.0;
         let shape = EnvShape::Box {
             c: pose.translation.vector,
             rot: pose.rotation.to_rotation_matrix().into_inner(),
             half: bx.1,
         };
-        let (k0, k1) = self.part_spheres[sp];
-        (k0 as usize..k1 as usize)
+        let group = &self.groups[sg];
+        (group.k0 as usize..group.k1 as usize)
             .map(|k| {
                 shape
                     .core_dist2(&Vector3::new(s.cx[k], s.cy[k], s.cz[k]))
@@ -736,7 +756,11 @@ impl ClearanceChecker {
             s.cz.resize(ns, 0.0);
             s.rot.resize(nlc, Matrix3::identity());
             s.lc.resize(nlc, Vector3::zeros());
-            s.gc.resize(self.groups.len(), Vector3::zeros());
+            let ng = self.groups.len();
+            s.gc.resize(ng, Vector3::zeros());
+            s.sa.resize(ng, Vector3::zeros());
+            s.sb.resize(ng, Vector3::zeros());
+            s.gplaced = vec![0; ng];
         }
         s.generation += 1;
         for (li, lc) in self.links.iter().enumerate() {
@@ -758,20 +782,19 @@ impl ClearanceChecker {
                     }
                     self.place(s, li);
                     for g in lc.g0..lc.g1 {
-                        let (_, gr, k0, k1) = self.groups[g];
-                        let t = best + e.inflation + gr;
+                        let group = &self.groups[g];
+                        let t = best + e.inflation + group.radius;
                         if t <= 0.0 || e.shape.core_dist2(&s.gc[g]) >= t * t {
                             continue;
                         }
-                        if let Some((a, b, r)) = &self.group_seg[g] {
-                            let (m, t) = (&s.rot[li], s.poses[lc.link].translation.vector);
-                            if let Some(d2) = e.shape.segment_core_dist2(&(m * a + t), &(m * b + t))
-                            {
-                                best = best.min(d2.sqrt() - e.inflation - r);
-                                continue;
-                            }
+                        if let (Some((_, _, r)), true) = (&group.seg, group.exact)
+                            && let Some(d2) = e.shape.segment_core_dist2(&s.sa[g], &s.sb[g])
+                        {
+                            best = best.min(d2.sqrt() - e.inflation - r);
+                            continue;
                         }
-                        for k in k0 as usize..k1 as usize {
+                        self.place_spheres(s, g);
+                        for k in group.k0 as usize..group.k1 as usize {
                             let rk = e.inflation + self.sphere_r[k];
                             let t = best + rk;
                             if t <= 0.0 {
@@ -801,54 +824,37 @@ impl ClearanceChecker {
                 for &(i, k) in &self.self_pairs[p0 as usize..p1 as usize] {
                     let (i, k) = (i as usize, k as usize);
                     let (gi, gk) = (self.part_group[i] as usize, self.part_group[k] as usize);
-                    let lb = (s.gc[gi] - s.gc[gk]).norm() - self.groups[gi].1 - self.groups[gk].1;
+                    let (a, b) = (&self.groups[gi], &self.groups[gk]);
+                    let lb = (s.gc[gi] - s.gc[gk]).norm() - a.radius - b.radius;
                     if lb >= best {
                         continue;
                     }
-                    let d = match (&self.part_segments[i], &self.part_segments[k]) {
-                        ((la, Some((a0, a1, ra))), (lb, Some((b0, b1, rb)))) => {
-                            let (ma, ta) = (
-                                &s.rot[*la as usize],
-                                s.poses[self.links[*la as usize].link].translation.vector,
-                            );
-                            let (mb, tb) = (
-                                &s.rot[*lb as usize],
-                                s.poses[self.links[*lb as usize].link].translation.vector,
-                            );
-                            segment_segment_dist(
-                                &(ma * a0 + ta),
-                                &(ma * a1 + ta),
-                                &(mb * b0 + tb),
-                                &(mb * b1 + tb),
-                            ) - ra
+                    let d = match (&a.seg, &b.seg, &a.boxed, &b.boxed) {
+                        (Some((_, _, ra)), Some((_, _, rb)), _, _) => {
+                            segment_segment_dist(&s.sa[gi], &s.sb[gi], &s.sa[gk], &s.sb[gk])
+                                - ra
                                 - rb
                         }
-                        _ => match (&self.part_box[i], &self.part_box[k]) {
-                            // the other part's spheres against the box itself
-                            (Some(bx), _) => self.spheres_to_box(s, k, i, bx),
-                            (None, Some(bx)) => self.spheres_to_box(s, i, k, bx),
-                            (None, None) => {
-                                let (a0, a1) = self.part_spheres[i];
-                                let (b0, b1) = self.part_spheres[k];
-                                let mut d = f64::INFINITY;
-                                for a in a0 as usize..a1 as usize {
-                                    let ra = self.sphere_r[a];
-                                    for k in b0 as usize..b1 as usize {
-                                        let (dx, dy, dz) = (
-                                            s.cx[a] - s.cx[k],
-                                            s.cy[a] - s.cy[k],
-                                            s.cz[a] - s.cz[k],
-                                        );
-                                        d = d.min(
-                                            (dx * dx + dy * dy + dz * dz).sqrt()
-                                                - ra
-                                                - self.sphere_r[k],
-                                        );
-                                    }
+                        // the other part's spheres against the box itself
+                        (_, _, Some(bx), _) => self.spheres_to_box(s, gk, gi, bx),
+                        (_, _, None, Some(bx)) => self.spheres_to_box(s, gi, gk, bx),
+                        _ => {
+                            self.place_spheres(s, gi);
+                            self.place_spheres(s, gk);
+                            let mut d = f64::INFINITY;
+                            for x in a.k0 as usize..a.k1 as usize {
+                                for y in b.k0 as usize..b.k1 as usize {
+                                    let (dx, dy, dz) =
+                                        (s.cx[x] - s.cx[y], s.cy[x] - s.cy[y], s.cz[x] - s.cz[y]);
+                                    d = d.min(
+                                        (dx * dx + dy * dy + dz * dz).sqrt()
+                                            - self.sphere_r[x]
+                                            - self.sphere_r[y],
+                                    );
                                 }
-                                d
                             }
-                        },
+                            d
+                        }
                     };
                     best = best.min(d);
                 }
