@@ -68,7 +68,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let t0 = Instant::now();
         let m = train(&xe, d, &ye, &SvcParams::new(c, gamma * factor).check()?)?;
         report(
-            &format!("edited ({} of {} kept), gamma x {factor}", kept.len(), tr.len()),
+            &format!(
+                "edited ({} of {} kept), gamma x {factor}",
+                kept.len(),
+                tr.len()
+            ),
             &m,
             t0.elapsed().as_secs_f64(),
         );
