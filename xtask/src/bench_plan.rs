@@ -234,7 +234,7 @@ pub fn run(args: Args) -> Result<()> {
                     say(
                         &bar,
                         format!(
-                            "job {t} ({n} obstacles): {} in {:.3} s, {} motion plans ({} found), {} nodes; per kind tried/found/ms: {}",
+                            "job {t} ({n} obstacles): {} in {:.3} s, {} motion plans ({} found), {} nodes; per kind tried/found/ms: {}, push {}/{}/{:.0}",
                             if ok { "solved" } else { "failed" },
                             stats.time.as_secs_f64(),
                             stats.motion_plans,
@@ -250,7 +250,10 @@ pub fn run(args: Args) -> Result<()> {
                                     s.time.as_secs_f64() * 1e3
                                 ))
                                 .collect::<Vec<_>>()
-                                .join(", ")
+                                .join(", "),
+                            stats.push.tried,
+                            stats.push.found,
+                            stats.push.time.as_secs_f64() * 1e3
                         ),
                     );
                 }
@@ -677,6 +680,85 @@ mod testbed_tests {
         let geometry = bed.geometry(&spec).expect("geometry");
         let c = census(&bed, &spec, &geometry, &mut rng);
         assert!(c.stuck.is_empty(), "{:#?}", c.lines);
+    }
+
+    #[test]
+    fn the_deadlocked_scene_is_solved_with_a_push_and_executed() {
+        use crate::eval_wipe::exec::{ExecConfig, Executor, Faults};
+        // `bench-plan --trials 100 --obstacles 3`'s job 99 (see the test above): no
+        // pick-and-place plan exists; a push frees it
+        let bed = bed();
+        let scene_seed = 99 ^ (3u64 << 32);
+        let mut srng = Pcg64Mcg::seed_from_u64(scene_seed);
+        let obstacles =
+            random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
+        let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
+        let strip = bed.strip_planner();
+        // planned as eval-wipe plans: obstacles 5 mm larger in the plane, 10 mm taller
+        let geometry = bed
+            .geometry_with_margins(&spec, Vector3::new(0.005, 0.005, 0.01))
+            .expect("geometry");
+        let run = |push: bool, timeout: f64| {
+            let config = TaskPlannerConfig {
+                timeout: Duration::from_secs_f64(timeout),
+                push,
+                ..Default::default()
+            };
+            let planner = TaskPlanner::new(
+                &spec,
+                bed.arm_models(true),
+                &geometry,
+                &strip,
+                &TrapezoidTimer,
+                config,
+            );
+            let [mut w, mut g] = motion_planners(&bed).expect("planners");
+            let mut rng = Pcg64Mcg::seed_from_u64(7);
+            let r = planner.plan(&mut [&mut w, &mut g], &mut rng);
+            if let Ok(p) = &r {
+                assert_eq!(
+                    planner.validate_plan(p),
+                    Ok(()),
+                    "every segment re-validates"
+                );
+            }
+            r
+        };
+        match run(false, 1.0) {
+            Err(TaskError::Timeout { cause, .. }) => assert!(
+                matches!(cause, tamp_core::task::FailureCause::GraspBlocked(_)),
+                "{cause}"
+            ),
+            other => panic!("expected a timeout without pushes, got {other:?}"),
+        }
+        let p = run(true, 20.0).expect("a plan with a push");
+        assert!(p.pushes() >= 1, "solved without a push");
+        let last = p.steps.last().map_or(&p.initial, |s| &s.state);
+        assert!(last.is_goal());
+        // executed in simulation: the pushed box slides with the hand, no collision,
+        // every box ends where the plan put it, every strip wiped
+        let cfg = ExecConfig {
+            force: 10.0,
+            wipe_speed: TaskPlannerConfig::default().wipe_speed,
+            speed_scale: 0.3,
+            record_hz: 5.0,
+            faults: Faults::default(),
+            seed: 1,
+        };
+        let r = Executor::new(&bed, &spec, &spec.obstacles, cfg)
+            .and_then(|e| e.run(&p, &|_, _| {}))
+            .expect("executes");
+        assert_eq!(r.collision_ticks, 0, "{:#?}", r.collisions);
+        assert_eq!(r.moves.len(), p.obstacle_moves() + p.pushes());
+        for m in &r.moves {
+            let off = (m.to[0] - m.planned[0]).hypot(m.to[1] - m.planned[1]);
+            assert!(
+                off < 0.005,
+                "obstacle {} ends {off} m from the plan",
+                m.obstacle
+            );
+        }
+        assert_eq!(r.strips.len(), spec.strips.len());
     }
 
     #[test]

@@ -59,6 +59,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             Transition::Wipe { strip, .. } => format!("wipe strip {strip}"),
             Transition::Home { arm } => format!("{} home", arm.name()),
+            Transition::Push {
+                obstacle, distance, ..
+            } => format!(
+                "push {} by {:.0} mm",
+                spec.obstacles[*obstacle].name,
+                distance * 1e3
+            ),
         };
         let segs: Vec<String> = step
             .segments

@@ -62,6 +62,13 @@ fn check_plan(plan: &TaskPlan, world: &DoubleWorld) {
                 ));
             }
             Transition::Home { .. } => {}
+            Transition::Push { obstacle, .. } => {
+                assert_eq!(state.held(), None, "pushed while holding");
+                assert!(matches!(
+                    state.obstacles[*obstacle],
+                    ObstacleState::Resting { .. }
+                ));
+            }
         }
         for seg in &step.segments {
             assert_eq!(seg.path.len(), seg.times.len());

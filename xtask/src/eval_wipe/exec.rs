@@ -567,6 +567,31 @@ impl<'a> Executor<'a> {
                         self.free(s)?;
                     }
                 }
+                Transition::Push { obstacle, .. } => {
+                    // transit and reach; the box attached where it truly is relative to
+                    // the hand (fingers open, no closing) and pushed along the surface
+                    // (no place guard); let go where it ends, as after a place; back off
+                    for s in segs {
+                        match s.kind {
+                            SegmentKind::Transfer { .. } => {
+                                self.dwell(s.arm, 0.2)?;
+                                self.grasp(*obstacle)?;
+                                self.free(s)?;
+                                self.dwell(s.arm, 0.2)?;
+                                let planned = match step.state.obstacles.get(*obstacle) {
+                                    Some(tamp_core::task::ObstacleState::Resting { pose }) => {
+                                        xy_yaw(pose)
+                                    }
+                                    _ => bail!(
+                                        "the plan's push of obstacle {obstacle} leaves it held"
+                                    ),
+                                };
+                                self.release(*obstacle, planned)?;
+                            }
+                            _ => self.free(s)?,
+                        }
+                    }
+                }
             }
         }
         // settle, then lift the obstacles off and score

@@ -10,14 +10,24 @@
 //! transition that passes them all is motion-planned (IK, then a free motion and, for
 //! a wipe, the constrained strip motion); a node is added when the motion is found,
 //! and the search stops at the first state with every strip wiped, or at the timeout.
+//!
+//! Where grasps of an obstacle that blocks a strip keep failing the object / tool rule
+//! (its neighbours leave the open fingers no room), expansions may also try a push
+//! ([`Transition::Push`]): the hand comes down behind that obstacle (or a neighbour),
+//! one finger moves in to touch its face, the hand pushes it a few centimetres along
+//! the surface in a sampled direction (the obstacle carried, attached at the contact)
+//! and backs off. Its rules: the end pose free and on the surface (the place rule),
+//! the hand clear of the rest at the start and end of the push, reachability.
 
-use super::grasp::{GraspParams, grasp_modes, grasp_pose};
+use super::grasp::{GraspMode, GraspParams, grasp_modes, grasp_pose};
 use super::interfaces::{PathTimer, StripPlanner, TaskGeometry};
 use super::spec::{ArmId, TaskSpec};
 use super::state::{ObstacleState, TaskState, Transition};
-use crate::planning::{MotionPlanner, MotionValidator, Problem, Termination, uniform01};
+use crate::planning::{
+    MotionCheck, MotionPlanner, MotionValidator, Problem, Termination, uniform01,
+};
 use crate::{FeasibilityPredictor, InverseKinematics, Kinematics, Pose};
-use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use rand::Rng;
 use std::time::{Duration, Instant};
 
@@ -92,6 +102,19 @@ pub struct TaskPlannerConfig {
     pub wipe_speed: f64,
     /// Cap on the number of tree nodes.
     pub max_nodes: usize,
+    /// Whether push transitions are sampled (only where grasps of an obstacle that
+    /// blocks a strip keep failing the object / tool rule, see [`Transition::Push`]).
+    pub push: bool,
+    /// Height of the tool point above the surface while pushing (m). Panda: 3 cm puts
+    /// the fingertips 1.7 cm above the surface, below a 5 cm box's centre of mass.
+    pub push_height: f64,
+    /// Distance in the plane from the tool point to the pushing finger's axis, along
+    /// the tool's +y (m). Panda, fingers locked open: 4 cm opening plus 1.13 cm.
+    pub push_finger_offset: f64,
+    /// Radius of the pushing finger in the plane (m; Panda: 1.7 cm without margin).
+    pub push_finger_radius: f64,
+    /// Range of the push distance (m).
+    pub push_distance: [f64; 2],
 }
 
 impl Default for TaskPlannerConfig {
@@ -108,6 +131,11 @@ impl Default for TaskPlannerConfig {
             rules: RuleSwitches::ALL,
             wipe_speed: 0.1,
             max_nodes: 100_000,
+            push: true,
+            push_height: 0.03,
+            push_finger_offset: 0.0513,
+            push_finger_radius: 0.017,
+            push_distance: [0.02, 0.06],
         }
     }
 }
@@ -144,6 +172,8 @@ pub struct TaskStats {
     pub motion_time: Duration,
     /// Motion planning per transition kind, in the order grasp, place, wipe, home.
     pub per_kind: [KindStats; 4],
+    /// Motion planning of pushes.
+    pub push: KindStats,
     /// Whole planning time.
     pub time: Duration,
 }
@@ -250,6 +280,13 @@ impl TaskPlan {
             .filter(|s| matches!(s.transition, Transition::Place { .. }))
             .count()
     }
+    /// Number of pushes.
+    pub fn pushes(&self) -> usize {
+        self.steps
+            .iter()
+            .filter(|s| matches!(s.transition, Transition::Push { .. }))
+            .count()
+    }
 }
 
 /// Why a job has no plan.
@@ -324,7 +361,8 @@ struct Node {
     fails: u32,
 }
 
-/// Per-obstacle and per-strip success counters, for the failure cause.
+/// Per-obstacle and per-strip success counters, for the failure cause and the choice
+/// of pushes.
 #[derive(Default)]
 struct Progress {
     grasped: Vec<u64>,
@@ -333,6 +371,20 @@ struct Progress {
     grasp_clear: Vec<u64>,
     place_passed: Vec<u64>,
     strip_wiped: Vec<u64>,
+}
+
+impl Progress {
+    /// Per obstacle, whether it looks boxed in: never grasped, and of the (at least
+    /// [`PUSH_AFTER`]) grasps of it the object / tool rule looked at, fewer than one in
+    /// [`PUSH_CLEAR_RATIO`] were clear.
+    fn boxed_in(&self) -> Vec<bool> {
+        self.grasped
+            .iter()
+            .zip(&self.grasp_checked)
+            .zip(&self.grasp_clear)
+            .map(|((g, n), c)| *g == 0 && *n >= PUSH_AFTER && c * PUSH_CLEAR_RATIO < *n)
+            .collect()
+    }
 }
 
 /// The clear-and-wipe task planner.
@@ -537,7 +589,14 @@ impl<'a> TaskPlanner<'a> {
                 (rng.next_u64() % nodes.len() as u64) as usize
             };
             let parent = nodes[pick].state.clone();
-            let Some(transition) = self.sample_transition(&parent, &nodes[pick].blocking, rng)
+            let pushed = if self.config.push {
+                let boxed = progress.boxed_in();
+                self.sample_push(&parent, &nodes[pick].blocking, &boxed, rng)
+            } else {
+                None
+            };
+            let Some(transition) =
+                pushed.or_else(|| self.sample_transition(&parent, &nodes[pick].blocking, rng))
             else {
                 continue;
             };
@@ -551,12 +610,13 @@ impl<'a> TaskPlanner<'a> {
             let result = self.plan_transition(&parent, &transition, arm_planner, rng, deadline);
             let dt = t0.elapsed();
             stats.motion_time += dt;
-            let kind = &mut stats.per_kind[match transition {
-                Transition::Grasp { .. } => 0,
-                Transition::Place { .. } => 1,
-                Transition::Wipe { .. } => 2,
-                Transition::Home { .. } => 3,
-            }];
+            let kind = match transition {
+                Transition::Grasp { .. } => &mut stats.per_kind[0],
+                Transition::Place { .. } => &mut stats.per_kind[1],
+                Transition::Wipe { .. } => &mut stats.per_kind[2],
+                Transition::Home { .. } => &mut stats.per_kind[3],
+                Transition::Push { .. } => &mut stats.push,
+            };
             kind.tried += 1;
             kind.time += dt;
             kind.found += u64::from(result.is_some());
@@ -576,7 +636,10 @@ impl<'a> TaskPlanner<'a> {
                 step.state.obstacles.get(transition_obstacle(&transition)),
             ) {
                 (Transition::Grasp { obstacle, .. }, _) => blocking[*obstacle] = 0,
-                (Transition::Place { obstacle, .. }, Some(ObstacleState::Resting { pose })) => {
+                (
+                    Transition::Place { obstacle, .. } | Transition::Push { obstacle, .. },
+                    Some(ObstacleState::Resting { pose }),
+                ) => {
                     blocking[*obstacle] = self.blocks(*obstacle, pose);
                 }
                 _ => {}
@@ -883,7 +946,158 @@ impl<'a> TaskPlanner<'a> {
                 vec![s.tool_pose(&s.start, *flip), s.tool_pose(&s.end, *flip)]
             }
             Transition::Home { .. } => vec![],
+            Transition::Push { .. } => self
+                .push_poses(state, t)
+                .map_or_else(Vec::new, |p| vec![p.pre, p.end_tool]),
         }
+    }
+
+    /// The poses of a push at `state` (see [`PushPoses`]); `None` when `t` is no push
+    /// or its obstacle is not resting.
+    fn push_poses(&self, state: &TaskState, t: &Transition) -> Option<PushPoses> {
+        let Transition::Push {
+            obstacle,
+            direction,
+            distance,
+            hand_yaw,
+        } = t
+        else {
+            return None;
+        };
+        let ObstacleState::Resting { pose } = state.obstacles.get(*obstacle)? else {
+            return None;
+        };
+        let o = &self.spec.obstacles[*obstacle];
+        let d = Vector3::new(direction.cos(), direction.sin(), 0.0);
+        // where the line through the centre along -d leaves the box
+        let local = pose.rotation.inverse() * d;
+        let h = o.size / 2.0;
+        let exit = (0..3)
+            .filter(|k| local[*k].abs() > 1e-9)
+            .map(|k| h[k] / local[k].abs())
+            .fold(f64::INFINITY, f64::min);
+        if !exit.is_finite() || !distance.is_finite() || *distance <= 0.0 {
+            return None;
+        }
+        let c = pose.translation.vector;
+        let finger = c - d * (exit + self.config.push_finger_radius);
+        let a = direction + hand_yaw;
+        let y = Vector3::new(a.cos(), a.sin(), 0.0);
+        let z = -Vector3::z();
+        let x = y.cross(&z);
+        let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+            Matrix3::from_columns(&[x, y, z]),
+        ));
+        let tcp = finger - y * self.config.push_finger_offset;
+        let contact = Pose::from_parts(
+            Translation3::new(
+                tcp.x,
+                tcp.y,
+                self.spec.surface.height() + self.config.push_height,
+            ),
+            rot,
+        );
+        Some(PushPoses {
+            pre: Translation3::from(-d * PUSH_BACK) * contact,
+            contact,
+            end_tool: Translation3::from(d * *distance) * contact,
+            end: Pose::from_parts(Translation3::from(c + d * *distance), pose.rotation),
+            dir: d,
+        })
+    }
+
+    /// With probability [`PUSH_SHARE`], a push at `state`, when the gripper holds
+    /// nothing and an obstacle resting on a strip still to wipe looks boxed in
+    /// (`boxed`, see [`Progress::boxed_in`]); otherwise `None`, drawing nothing from
+    /// `rng` when no obstacle looks boxed in.
+    ///
+    /// The obstacle is one of those, or a resting neighbour within
+    /// [`PUSH_NEIGHBOURHOOD`] of one; the direction is, a third of the time each, away
+    /// from its nearest neighbour, away from the centre of its neighbours (both spread
+    /// by +/- [`PUSH_SPREAD`]), or any; the distance is uniform in
+    /// [`TaskPlannerConfig::push_distance`], the hand's yaw uniform in +/- pi/2.
+    fn sample_push(
+        &self,
+        state: &TaskState,
+        blocking: &[u64],
+        boxed: &[bool],
+        rng: &mut dyn Rng,
+    ) -> Option<Transition> {
+        if state.held().is_some() {
+            return None;
+        }
+        let unwiped = unwiped_mask(state);
+        let centre = |i: usize| match &state.obstacles[i] {
+            ObstacleState::Resting { pose } => Some(pose.translation.vector),
+            ObstacleState::Held { .. } => None,
+        };
+        let stuck: Vec<usize> = (0..state.obstacles.len())
+            .filter(|i| boxed.get(*i).copied().unwrap_or(false))
+            .filter(|i| centre(*i).is_some())
+            .filter(|i| blocking.get(*i).is_some_and(|m| m & unwiped != 0))
+            .collect();
+        if stuck.is_empty() || uniform01(rng) >= PUSH_SHARE {
+            return None;
+        }
+        let near = |a: Vector3<f64>, b: Vector3<f64>| (a - b).xy().norm() < PUSH_NEIGHBOURHOOD;
+        let pool: Vec<usize> = (0..state.obstacles.len())
+            .filter(|j| {
+                centre(*j).is_some_and(|cj| {
+                    stuck.contains(j)
+                        || stuck
+                            .iter()
+                            .any(|i| centre(*i).is_some_and(|ci| near(ci, cj)))
+                })
+            })
+            .collect();
+        let obstacle = pool[(rng.next_u64() % pool.len() as u64) as usize];
+        let c = centre(obstacle)?;
+        let others: Vec<Vector3<f64>> = (0..state.obstacles.len())
+            .filter(|j| *j != obstacle)
+            .filter_map(centre)
+            .collect();
+        let away = |from: Vector3<f64>| {
+            let v = c - from;
+            v.y.atan2(v.x)
+        };
+        let spread = (2.0 * uniform01(rng) - 1.0) * PUSH_SPREAD;
+        let nearest = others
+            .iter()
+            .min_by(|a, b| (c - **a).norm().total_cmp(&(c - **b).norm()));
+        let neighbours: Vec<&Vector3<f64>> = others.iter().filter(|p| near(**p, c)).collect();
+        let direction = match (rng.next_u64() % 3, nearest) {
+            (0, Some(p)) => away(*p) + spread,
+            (1, _) if !neighbours.is_empty() => {
+                let m = neighbours.iter().fold(Vector3::zeros(), |s, p| s + **p)
+                    / neighbours.len() as f64;
+                away(m) + spread
+            }
+            _ => (2.0 * uniform01(rng) - 1.0) * std::f64::consts::PI,
+        };
+        let [lo, hi] = self.config.push_distance;
+        Some(Transition::Push {
+            obstacle,
+            direction,
+            distance: lo + uniform01(rng) * (hi - lo),
+            hand_yaw: (2.0 * uniform01(rng) - 1.0) * std::f64::consts::FRAC_PI_2,
+        })
+    }
+
+    /// `state` with obstacle `obstacle` carried by the gripper at configuration `q` as
+    /// it is pushed: attached where it rests relative to the tool (the validators'
+    /// view of the push's straight horizontal motion).
+    fn push_carry_state(&self, state: &TaskState, obstacle: usize, q: &[f64]) -> Option<TaskState> {
+        let ObstacleState::Resting { pose } = state.obstacles.get(obstacle)? else {
+            return None;
+        };
+        let tool = self.tool_pose(ArmId::Gripper, q)?;
+        let mut carry = state.clone();
+        carry.arms[ArmId::Gripper.index()] = q.to_vec();
+        carry.obstacles[obstacle] = ObstacleState::Held {
+            grasp: pose.inverse() * tool,
+            params: PUSH_CONTACT,
+        };
+        Some(carry)
     }
 
     fn rules_pass(
@@ -954,6 +1168,13 @@ impl<'a> TaskPlanner<'a> {
                 }
                 Transition::Wipe { .. } => self.geometry.wiper_clear(state, &targets[0]),
                 Transition::Home { .. } => true,
+                // the obstacle's end pose free and on the surface (the place rule), the
+                // hand clear of the rest behind it and at the end of the push
+                Transition::Push { obstacle, .. } => self.push_poses(state, t).is_some_and(|p| {
+                    self.geometry.place_clear(state, *obstacle, &p.end)
+                        && self.geometry.grasp_clear(state, *obstacle, &p.pre)
+                        && self.geometry.grasp_clear(state, *obstacle, &p.end_tool)
+                }),
             };
             record(
                 &mut stats.object_tool,
@@ -1226,12 +1447,134 @@ impl<'a> TaskPlanner<'a> {
                 next.wiped[*strip] = true;
                 next.arms[arm.index()] = q_lift;
             }
+            Transition::Push { obstacle, .. } => {
+                let p = self.push_poses(state, t)?;
+                // free motion to the hand behind the face, fingers low
+                let goals = self.ik_goals(arm, &p.pre, &start, &*validator, rng);
+                let path = self.free_motion(&start, goals, &*validator, motion, rng, deadline)?;
+                let q_pre = path.last()?.clone();
+                segments.push(self.segment(arm, SegmentKind::Transit, path));
+                // straight in until the finger touches the face: the nominal contact, or
+                // where the contact validator first meets the obstacle, if just before
+                let contact = self.geometry.contact_validator(state, arm, *obstacle);
+                let q_nominal = self.ik_continue(arm, &p.contact, &q_pre, rng)?;
+                let q_touch = match contact.check_motion(&q_pre, &q_nominal) {
+                    MotionCheck::Valid => q_nominal,
+                    MotionCheck::Invalid { last_valid } => {
+                        if (1.0 - last_valid) * PUSH_BACK > PUSH_EARLY_CONTACT {
+                            return None;
+                        }
+                        let q = lerp(&q_pre, &q_nominal, last_valid);
+                        if !contact.check_motion(&q_pre, &q).is_valid() {
+                            return None;
+                        }
+                        q
+                    }
+                };
+                segments.push(self.segment(
+                    arm,
+                    SegmentKind::Reach {
+                        obstacle: *obstacle,
+                    },
+                    vec![q_pre, q_touch.clone()],
+                ));
+                // the push: the tool straight along the surface, the obstacle attached
+                // at the contact (IK every centimetre so the carried obstacle keeps to
+                // the surface between waypoints)
+                let carry = self.push_carry_state(state, *obstacle, &q_touch)?;
+                let carried = self.geometry.motion_validator(&carry, arm);
+                let touch = self.tool_pose(arm, &q_touch)?;
+                let distance = match t {
+                    Transition::Push { distance, .. } => *distance,
+                    _ => return None,
+                };
+                let n = ((distance / PUSH_STEP).ceil() as usize).max(1);
+                let mut path = vec![q_touch];
+                for k in 1..=n {
+                    let shift = p.dir * (distance * k as f64 / n as f64);
+                    let target = Translation3::from(shift) * touch;
+                    let q = self.ik_continue(arm, &target, path.last()?, rng)?;
+                    if !carried.check_motion(path.last()?, &q).is_valid() {
+                        return None;
+                    }
+                    path.push(q);
+                }
+                let q_end = path.last()?.clone();
+                let ObstacleState::Held { grasp, .. } = &carry.obstacles[*obstacle] else {
+                    return None;
+                };
+                let end = self.pushed_pose(
+                    state,
+                    *obstacle,
+                    &(self.tool_pose(arm, &q_end)? * grasp.inverse()),
+                )?;
+                segments.push(self.segment(
+                    arm,
+                    SegmentKind::Transfer {
+                        obstacle: *obstacle,
+                    },
+                    path,
+                ));
+                // let go where it is, then back off up and away from the face
+                next.obstacles[*obstacle] = ObstacleState::Resting { pose: end };
+                next.arms[arm.index()] = q_end.clone();
+                let contact = self.geometry.contact_validator(&next, arm, *obstacle);
+                let back = Translation3::from(
+                    -p.dir * PUSH_RETREAT_BACK + Vector3::z() * self.spec.approach,
+                ) * self.tool_pose(arm, &q_end)?;
+                let q_back = self.ik_near(arm, &back, &q_end, &*contact, rng)?;
+                if !contact.check_motion(&q_end, &q_back).is_valid() {
+                    return None;
+                }
+                segments.push(self.segment(
+                    arm,
+                    SegmentKind::Release {
+                        obstacle: *obstacle,
+                    },
+                    vec![q_end, q_back.clone()],
+                ));
+                next.arms[arm.index()] = q_back;
+            }
         }
         Some(PlanStep {
             transition: t.clone(),
             segments,
             state: next,
         })
+    }
+
+    /// Where a pushed obstacle rests given where the hand carried it to (`carried`):
+    /// that position in the plane, its resting height and orientation unchanged.
+    fn pushed_pose(&self, state: &TaskState, obstacle: usize, carried: &Pose) -> Option<Pose> {
+        let ObstacleState::Resting { pose } = state.obstacles.get(obstacle)? else {
+            return None;
+        };
+        let t = carried.translation.vector;
+        Some(Pose::from_parts(
+            Translation3::new(t.x, t.y, pose.translation.z),
+            pose.rotation,
+        ))
+    }
+
+    /// An IK solution close to `seed` (a continuation, no jump to another branch),
+    /// whether valid or not; `None` when IK fails or jumps.
+    fn ik_continue(
+        &self,
+        arm: ArmId,
+        target: &Pose,
+        seed: &[f64],
+        rng: &mut dyn Rng,
+    ) -> Option<Vec<f64>> {
+        let m = &self.arms[arm.index()];
+        let local = self.spec.arms[arm.index()].base.inverse() * target;
+        let sol = m.ik.solve(&local, Some(seed), rng).ok()?;
+        let jump = sol
+            .q
+            .iter()
+            .zip(seed)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        (jump < 0.5).then_some(sol.q)
     }
 
     /// An IK solution close to `seed` (a short straight move away), or `None`.
@@ -1258,22 +1601,52 @@ impl<'a> TaskPlanner<'a> {
 
     /// Re-validates every segment of `plan` against the world as it is at that point of
     /// the plan; returns the index (step, segment) of the first invalid one.
+    ///
+    /// A push's Transfer is checked with the obstacle carried (attached where it rests
+    /// relative to the tool at the segment's start), and must end with it where the
+    /// step's state has it resting.
     pub fn validate_plan(&self, plan: &TaskPlan) -> Result<(), (usize, usize)> {
         let mut state = plan.initial.clone();
         for (i, step) in plan.steps.iter().enumerate() {
             let mut at: Option<&[f64]> = None;
             for (j, seg) in step.segments.iter().enumerate() {
-                let v = match seg.kind {
-                    SegmentKind::Reach { obstacle } => {
+                let from = at.unwrap_or(state.arm(seg.arm));
+                let v = match (seg.kind, &step.transition) {
+                    (SegmentKind::Reach { obstacle }, _) => {
                         self.geometry.contact_validator(&state, seg.arm, obstacle)
                     }
-                    SegmentKind::Release { obstacle } => {
+                    (SegmentKind::Release { obstacle }, _) => {
                         self.geometry
                             .contact_validator(&step.state, seg.arm, obstacle)
                     }
+                    (SegmentKind::Transfer { obstacle }, Transition::Push { .. }) => {
+                        let Some(carry) = self.push_carry_state(&state, obstacle, from) else {
+                            return Err((i, j));
+                        };
+                        let ends_there = match (
+                            &carry.obstacles[obstacle],
+                            &step.state.obstacles.get(obstacle),
+                            seg.path.last().and_then(|q| self.tool_pose(seg.arm, q)),
+                        ) {
+                            (
+                                ObstacleState::Held { grasp, .. },
+                                Some(ObstacleState::Resting { pose }),
+                                Some(tool),
+                            ) => self
+                                .pushed_pose(&state, obstacle, &(tool * grasp.inverse()))
+                                .is_some_and(|p| {
+                                    (p.translation.vector - pose.translation.vector).norm() < 1e-6
+                                        && p.rotation.angle_to(&pose.rotation) < 1e-6
+                                }),
+                            _ => false,
+                        };
+                        if !ends_there {
+                            return Err((i, j));
+                        }
+                        self.geometry.motion_validator(&carry, seg.arm)
+                    }
                     _ => self.geometry.motion_validator(&state, seg.arm),
                 };
-                let from = at.unwrap_or(state.arm(seg.arm));
                 let ok = seg.path.first().is_some_and(|q| dist(q, from) < 1e-9)
                     && seg
                         .path
@@ -1288,6 +1661,61 @@ impl<'a> TaskPlanner<'a> {
         }
         Ok(())
     }
+}
+
+/// The poses of one push (world frame).
+struct PushPoses {
+    /// The tool behind the obstacle, [`PUSH_BACK`] before the contact.
+    pre: Pose,
+    /// The tool with the pushing finger touching the face (nominal).
+    contact: Pose,
+    /// The tool at the end of the push.
+    end_tool: Pose,
+    /// The obstacle at the end of the push.
+    end: Pose,
+    /// The push direction (unit, in the plane).
+    dir: Vector3<f64>,
+}
+
+/// How far behind the contact the hand comes down before moving in (m).
+const PUSH_BACK: f64 = 0.03;
+/// How much before the nominal contact the finger may meet the face (m): the contact
+/// validator's word for where it touches, within the finger's modelling error.
+const PUSH_EARLY_CONTACT: f64 = 0.008;
+/// Spacing of the IK waypoints along a push (m).
+const PUSH_STEP: f64 = 0.01;
+/// How far the hand backs off from the face after a push (m), while it rises by the
+/// approach distance.
+const PUSH_RETREAT_BACK: f64 = 0.01;
+/// Grasps of an obstacle the object / tool rule must have looked at before it may
+/// count as boxed in.
+const PUSH_AFTER: u64 = 8;
+/// An obstacle counts as boxed in while fewer than one in this many of its grasps the
+/// object / tool rule looked at were clear.
+const PUSH_CLEAR_RATIO: u64 = 10;
+/// Probability that an expansion tries a push while some blocking obstacle looks
+/// boxed in.
+const PUSH_SHARE: f64 = 0.35;
+/// Neighbours of a boxed-in obstacle within this distance (centre to centre, m) may
+/// be pushed instead.
+const PUSH_NEIGHBOURHOOD: f64 = 0.15;
+/// Spread of a push direction about "away from the neighbours" (rad).
+const PUSH_SPREAD: f64 = std::f64::consts::FRAC_PI_3;
+/// What [`ObstacleState::Held`] carries for an obstacle being pushed (the validators
+/// look at its `grasp` only; a push is no grasp mode).
+const PUSH_CONTACT: GraspParams = GraspParams {
+    mode: GraspMode {
+        normal_axis: 2,
+        positive: true,
+        closing_axis: 0,
+        flipped: false,
+    },
+    tilt: 0.0,
+    slide: 0.0,
+};
+
+fn lerp(a: &[f64], b: &[f64], t: f64) -> Vec<f64> {
+    a.iter().zip(b).map(|(x, y)| x + t * (y - x)).collect()
 }
 
 /// Weight of an arm's return home among the transition kinds (grasp, place and wipe
@@ -1342,7 +1770,9 @@ fn unwiped_mask(state: &TaskState) -> u64 {
 /// The obstacle a grasp or place moves (`usize::MAX` for other transitions).
 fn transition_obstacle(t: &Transition) -> usize {
     match t {
-        Transition::Grasp { obstacle, .. } | Transition::Place { obstacle, .. } => *obstacle,
+        Transition::Grasp { obstacle, .. }
+        | Transition::Place { obstacle, .. }
+        | Transition::Push { obstacle, .. } => *obstacle,
         _ => usize::MAX,
     }
 }
@@ -1694,5 +2124,163 @@ mod tests {
                         .any(|s| matches!(s.transition, Transition::Grasp { obstacle: 1, .. }))
                 })
         );
+    }
+
+    /// The double world with room kept for the hand: a grasp (or push) pose whose tool
+    /// point comes within [`Crowded::HAND_ROOM`] of another resting obstacle's centre
+    /// fails the tool rule, as the open fingers would meet that neighbour.
+    struct Crowded {
+        world: DoubleWorld,
+    }
+
+    impl Crowded {
+        const HAND_ROOM: f64 = 0.065;
+    }
+
+    impl TaskGeometry for Crowded {
+        fn motion_validator<'a>(
+            &'a self,
+            state: &TaskState,
+            arm: ArmId,
+        ) -> Box<dyn MotionValidator + 'a> {
+            self.world.motion_validator(state, arm)
+        }
+        fn contact_validator<'a>(
+            &'a self,
+            state: &TaskState,
+            arm: ArmId,
+            obstacle: usize,
+        ) -> Box<dyn MotionValidator + 'a> {
+            self.world.contact_validator(state, arm, obstacle)
+        }
+        fn place_clear(&self, state: &TaskState, obstacle: usize, pose: &Pose) -> bool {
+            self.world.place_clear(state, obstacle, pose)
+        }
+        fn grasp_clear(&self, state: &TaskState, obstacle: usize, tool: &Pose) -> bool {
+            let p = tool.translation.vector;
+            self.world.grasp_clear(state, obstacle, tool)
+                && state.obstacles.iter().enumerate().all(|(j, o)| match o {
+                    ObstacleState::Resting { pose } if j != obstacle => {
+                        (pose.translation.vector - p).xy().norm() >= Self::HAND_ROOM
+                    }
+                    _ => true,
+                })
+        }
+        fn wiper_clear(&self, state: &TaskState, tool: &Pose) -> bool {
+            self.world.wiper_clear(state, tool)
+        }
+        fn strip_clear(&self, state: &TaskState, strip: usize, height: f64) -> bool {
+            self.world.strip_clear(state, strip, height)
+        }
+        fn obstacle_clear_of_strip(
+            &self,
+            obstacle: usize,
+            pose: &Pose,
+            strip: usize,
+            height: f64,
+        ) -> bool {
+            self.world
+                .obstacle_clear_of_strip(obstacle, pose, strip, height)
+        }
+    }
+
+    #[test]
+    fn two_boxed_in_obstacles_are_freed_by_a_push() {
+        // two cubes 6 cm apart (1 cm between their faces) on the strips: every grasp of
+        // either puts the hand within 6.5 cm of the other's centre
+        let spec = double_spec(&[
+            ("A1", [0.05, 0.05, 0.05], 0.0, 0.03),
+            ("A2", [0.05, 0.05, 0.05], 0.06, 0.03),
+        ]);
+        let geometry = Crowded {
+            world: DoubleWorld::new(spec.clone()),
+        };
+        let flyer = FreeFlyer::default();
+        let arm = flyer.arm_models();
+        let strip = DoubleStripPlanner {
+            base: spec.arms[ArmId::Wiper.index()].base,
+        };
+        let run = |push: bool, seed: u64| {
+            let config = TaskPlannerConfig {
+                timeout: Duration::from_millis(if push { 5000 } else { 300 }),
+                push,
+                ..Default::default()
+            };
+            let planner = TaskPlanner::new(
+                &spec,
+                [arm, arm],
+                &geometry,
+                &strip,
+                &TrapezoidTimer,
+                config,
+            );
+            let mut wiper = StraightLinePlanner {
+                limits: flyer.joint_limits().to_vec(),
+            };
+            let mut gripper = wiper.clone();
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+            let r = planner.plan(&mut [&mut wiper, &mut gripper], &mut rng);
+            if let Ok(p) = &r {
+                assert_eq!(planner.validate_plan(p), Ok(()), "seed {seed}");
+            }
+            r
+        };
+        // without pushes: no plan, the boxed-in obstacle named
+        match run(false, 1) {
+            Err(TaskError::Timeout { cause, .. }) => {
+                assert!(matches!(cause, FailureCause::GraspBlocked(_)), "{cause:?}");
+            }
+            other => panic!("expected a timeout, got {other:?}"),
+        }
+        for seed in 0..5 {
+            let p = run(true, seed).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+            assert!(p.pushes() >= 1, "seed {seed}: solved without a push");
+            assert!(p.stats.push.found as usize >= p.pushes());
+            let mut state = p.initial.clone();
+            for step in &p.steps {
+                if let Transition::Push {
+                    obstacle,
+                    direction,
+                    distance,
+                    ..
+                } = step.transition
+                {
+                    assert_eq!(state.held(), None);
+                    // the obstacle moved by the distance along the direction, on the
+                    // surface, its orientation kept
+                    let (ObstacleState::Resting { pose: a }, ObstacleState::Resting { pose: b }) =
+                        (&state.obstacles[obstacle], &step.state.obstacles[obstacle])
+                    else {
+                        panic!("a push leaves its obstacle resting");
+                    };
+                    let moved = b.translation.vector - a.translation.vector;
+                    let want = Vector3::new(direction.cos(), direction.sin(), 0.0) * distance;
+                    assert!((moved - want).norm() < 1e-6, "{moved:?} vs {want:?}");
+                    assert!(a.rotation.angle_to(&b.rotation) < 1e-9);
+                    let kinds: Vec<SegmentKind> = step.segments.iter().map(|s| s.kind).collect();
+                    assert_eq!(
+                        kinds,
+                        vec![
+                            SegmentKind::Transit,
+                            SegmentKind::Reach { obstacle },
+                            SegmentKind::Transfer { obstacle },
+                            SegmentKind::Release { obstacle },
+                        ]
+                    );
+                }
+                state = step.state.clone();
+            }
+            assert!(state.is_goal());
+            // the first grasp comes after a push
+            let first_grasp = p
+                .steps
+                .iter()
+                .position(|s| matches!(s.transition, Transition::Grasp { .. }));
+            let first_push = p
+                .steps
+                .iter()
+                .position(|s| matches!(s.transition, Transition::Push { .. }));
+            assert!(first_push < first_grasp, "seed {seed}");
+        }
     }
 }

@@ -103,24 +103,45 @@ pub enum Transition {
         /// Which arm.
         arm: ArmId,
     },
+    /// The gripper, fingers as they are (open), pushes a resting obstacle straight
+    /// along the surface: the hand comes down behind the obstacle, one finger moves in
+    /// to touch the face, the hand pushes it `distance` along `direction` (the obstacle
+    /// slides with the hand, kept on the surface, its orientation unchanged) and backs
+    /// off up and away.
+    Push {
+        /// Which obstacle.
+        obstacle: usize,
+        /// World direction of the push in the surface plane (rad about world z, from
+        /// world x).
+        direction: f64,
+        /// How far the obstacle moves (m).
+        distance: f64,
+        /// Angle of the finger axis (tool y) from the push direction about world z
+        /// (rad, within +/- pi/2): the finger on the tool's +y side pushes, the other
+        /// one stays behind or beside it.
+        hand_yaw: f64,
+    },
 }
 
 impl Transition {
     /// The arm that moves.
     pub fn arm(&self) -> ArmId {
         match self {
-            Transition::Grasp { .. } | Transition::Place { .. } => ArmId::Gripper,
+            Transition::Grasp { .. } | Transition::Place { .. } | Transition::Push { .. } => {
+                ArmId::Gripper
+            }
             Transition::Wipe { .. } => ArmId::Wiper,
             Transition::Home { arm } => *arm,
         }
     }
-    /// A short name: "grasp", "place", "wipe", "home".
+    /// A short name: "grasp", "place", "wipe", "home", "push".
     pub fn kind(&self) -> &'static str {
         match self {
             Transition::Grasp { .. } => "grasp",
             Transition::Place { .. } => "place",
             Transition::Wipe { .. } => "wipe",
             Transition::Home { .. } => "home",
+            Transition::Push { .. } => "push",
         }
     }
 }
