@@ -2008,14 +2008,14 @@ mod tests {
         assert!((f - 0.5).abs() < 0.06, "top share {f}");
     }
 
-    /// The double world with obstacle `boxed_in`'s every grasp blocked (as if its
-    /// neighbours stood where the open fingers go).
-    struct BoxedIn {
+    /// The double world with its tool rule narrowed by `clear` (a grasp or push pose
+    /// passes only when the double world's rule and `clear` both pass).
+    struct Narrowed<F> {
         world: DoubleWorld,
-        boxed_in: usize,
+        clear: F,
     }
 
-    impl TaskGeometry for BoxedIn {
+    impl<F: Fn(&TaskState, usize, &Pose) -> bool + Send + Sync> TaskGeometry for Narrowed<F> {
         fn motion_validator<'a>(
             &'a self,
             state: &TaskState,
@@ -2035,7 +2035,7 @@ mod tests {
             self.world.place_clear(state, obstacle, pose)
         }
         fn grasp_clear(&self, state: &TaskState, obstacle: usize, tool: &Pose) -> bool {
-            obstacle != self.boxed_in && self.world.grasp_clear(state, obstacle, tool)
+            self.world.grasp_clear(state, obstacle, tool) && (self.clear)(state, obstacle, tool)
         }
         fn wiper_clear(&self, state: &TaskState, tool: &Pose) -> bool {
             self.world.wiper_clear(state, tool)
@@ -2061,9 +2061,11 @@ mod tests {
             ("A1", [0.05, 0.05, 0.05], 0.0, 0.1),
             ("A2", [0.05, 0.05, 0.05], -0.1, -0.15),
         ]);
-        let geometry = BoxedIn {
+        // obstacle 1's every grasp blocked (as if its neighbours stood where the open
+        // fingers go)
+        let geometry = Narrowed {
             world: DoubleWorld::new(spec.clone()),
-            boxed_in: 1,
+            clear: |_: &TaskState, obstacle: usize, _: &Pose| obstacle != 1,
         };
         let flyer = FreeFlyer::default();
         let arm = flyer.arm_models();
@@ -2126,62 +2128,19 @@ mod tests {
         );
     }
 
-    /// The double world with room kept for the hand: a grasp (or push) pose whose tool
-    /// point comes within [`Crowded::HAND_ROOM`] of another resting obstacle's centre
-    /// fails the tool rule, as the open fingers would meet that neighbour.
-    struct Crowded {
-        world: DoubleWorld,
-    }
+    /// Room kept for the hand: a grasp (or push) pose whose tool point comes within this
+    /// of another resting obstacle's centre fails the tool rule, as the open fingers
+    /// would meet that neighbour.
+    const HAND_ROOM: f64 = 0.065;
 
-    impl Crowded {
-        const HAND_ROOM: f64 = 0.065;
-    }
-
-    impl TaskGeometry for Crowded {
-        fn motion_validator<'a>(
-            &'a self,
-            state: &TaskState,
-            arm: ArmId,
-        ) -> Box<dyn MotionValidator + 'a> {
-            self.world.motion_validator(state, arm)
-        }
-        fn contact_validator<'a>(
-            &'a self,
-            state: &TaskState,
-            arm: ArmId,
-            obstacle: usize,
-        ) -> Box<dyn MotionValidator + 'a> {
-            self.world.contact_validator(state, arm, obstacle)
-        }
-        fn place_clear(&self, state: &TaskState, obstacle: usize, pose: &Pose) -> bool {
-            self.world.place_clear(state, obstacle, pose)
-        }
-        fn grasp_clear(&self, state: &TaskState, obstacle: usize, tool: &Pose) -> bool {
-            let p = tool.translation.vector;
-            self.world.grasp_clear(state, obstacle, tool)
-                && state.obstacles.iter().enumerate().all(|(j, o)| match o {
-                    ObstacleState::Resting { pose } if j != obstacle => {
-                        (pose.translation.vector - p).xy().norm() >= Self::HAND_ROOM
-                    }
-                    _ => true,
-                })
-        }
-        fn wiper_clear(&self, state: &TaskState, tool: &Pose) -> bool {
-            self.world.wiper_clear(state, tool)
-        }
-        fn strip_clear(&self, state: &TaskState, strip: usize, height: f64) -> bool {
-            self.world.strip_clear(state, strip, height)
-        }
-        fn obstacle_clear_of_strip(
-            &self,
-            obstacle: usize,
-            pose: &Pose,
-            strip: usize,
-            height: f64,
-        ) -> bool {
-            self.world
-                .obstacle_clear_of_strip(obstacle, pose, strip, height)
-        }
+    fn hand_room(state: &TaskState, obstacle: usize, tool: &Pose) -> bool {
+        let p = tool.translation.vector;
+        state.obstacles.iter().enumerate().all(|(j, o)| match o {
+            ObstacleState::Resting { pose } if j != obstacle => {
+                (pose.translation.vector - p).xy().norm() >= HAND_ROOM
+            }
+            _ => true,
+        })
     }
 
     #[test]
@@ -2192,8 +2151,9 @@ mod tests {
             ("A1", [0.05, 0.05, 0.05], 0.0, 0.03),
             ("A2", [0.05, 0.05, 0.05], 0.06, 0.03),
         ]);
-        let geometry = Crowded {
+        let geometry = Narrowed {
             world: DoubleWorld::new(spec.clone()),
+            clear: hand_room,
         };
         let flyer = FreeFlyer::default();
         let arm = flyer.arm_models();
