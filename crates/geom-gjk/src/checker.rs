@@ -625,7 +625,8 @@ impl ArmChecker {
         &self.reach
     }
 
-    fn in_limits(&self, q: &[f64]) -> bool {
+    /// Whether `q` has one finite value per joint, each within its limits.
+    pub(crate) fn in_limits(&self, q: &[f64]) -> bool {
         q.len() == self.kin.dof()
             && q.iter()
                 .zip(self.kin.joint_limits())

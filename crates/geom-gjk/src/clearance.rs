@@ -654,10 +654,7 @@ impl ClearanceChecker {
     }
 
     fn in_limits(&self, q: &[f64]) -> bool {
-        q.len() == self.kin.dof()
-            && q.iter()
-                .zip(self.kin.joint_limits())
-                .all(|(x, l)| x.is_finite() && l.contains(*x))
+        self.exact.in_limits(q)
     }
 
     /// Places link cover `li`'s groups: their centres and segments (once per
