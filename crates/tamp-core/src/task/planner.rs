@@ -1807,13 +1807,23 @@ mod tests {
     use rand::SeedableRng;
 
     fn plan(spec: &TaskSpec, config: TaskPlannerConfig, seed: u64) -> Result<TaskPlan, TaskError> {
-        let world = DoubleWorld::new(spec.clone());
+        plan_in(spec, &DoubleWorld::new(spec.clone()), config, seed)
+    }
+
+    /// A job planned on `geometry` (the double world or a narrowing of it), the plan
+    /// re-validated.
+    fn plan_in(
+        spec: &TaskSpec,
+        geometry: &dyn TaskGeometry,
+        config: TaskPlannerConfig,
+        seed: u64,
+    ) -> Result<TaskPlan, TaskError> {
         let flyer = FreeFlyer::default();
         let arm = flyer.arm_models();
         let strip = DoubleStripPlanner {
             base: spec.arms[ArmId::Wiper.index()].base,
         };
-        let planner = TaskPlanner::new(spec, [arm, arm], &world, &strip, &TrapezoidTimer, config);
+        let planner = TaskPlanner::new(spec, [arm, arm], geometry, &strip, &TrapezoidTimer, config);
         let mut wiper = StraightLinePlanner {
             limits: flyer.joint_limits().to_vec(),
         };
@@ -2067,31 +2077,13 @@ mod tests {
             world: DoubleWorld::new(spec.clone()),
             clear: |_: &TaskState, obstacle: usize, _: &Pose| obstacle != 1,
         };
-        let flyer = FreeFlyer::default();
-        let arm = flyer.arm_models();
-        let strip = DoubleStripPlanner {
-            base: spec.arms[ArmId::Wiper.index()].base,
-        };
         let timeout = Duration::from_millis(200);
         let config = TaskPlannerConfig {
             timeout,
             ..Default::default()
         };
-        let planner = TaskPlanner::new(
-            &spec,
-            [arm, arm],
-            &geometry,
-            &strip,
-            &TrapezoidTimer,
-            config,
-        );
-        let mut wiper = StraightLinePlanner {
-            limits: flyer.joint_limits().to_vec(),
-        };
-        let mut gripper = wiper.clone();
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(4);
         let t0 = Instant::now();
-        match planner.plan(&mut [&mut wiper, &mut gripper], &mut rng) {
+        match plan_in(&spec, &geometry, config, 4) {
             Err(TaskError::Timeout { cause, stats }) => {
                 assert_eq!(cause, FailureCause::GraspBlocked("A2".into()));
                 assert!(stats.object_tool.prunes > 0);
@@ -2109,23 +2101,11 @@ mod tests {
             },
             ..Default::default()
         };
-        let planner = TaskPlanner::new(
-            &spec,
-            [arm, arm],
-            &geometry,
-            &strip,
-            &TrapezoidTimer,
-            config,
-        );
-        assert!(
-            planner
-                .plan(&mut [&mut wiper, &mut gripper], &mut rng)
-                .is_ok_and(|p| {
-                    p.steps
-                        .iter()
-                        .any(|s| matches!(s.transition, Transition::Grasp { obstacle: 1, .. }))
-                })
-        );
+        assert!(plan_in(&spec, &geometry, config, 4).is_ok_and(|p| {
+            p.steps
+                .iter()
+                .any(|s| matches!(s.transition, Transition::Grasp { obstacle: 1, .. }))
+        }));
     }
 
     /// Room kept for the hand: a grasp (or push) pose whose tool point comes within this
@@ -2155,35 +2135,13 @@ mod tests {
             world: DoubleWorld::new(spec.clone()),
             clear: hand_room,
         };
-        let flyer = FreeFlyer::default();
-        let arm = flyer.arm_models();
-        let strip = DoubleStripPlanner {
-            base: spec.arms[ArmId::Wiper.index()].base,
-        };
         let run = |push: bool, seed: u64| {
             let config = TaskPlannerConfig {
                 timeout: Duration::from_millis(if push { 5000 } else { 300 }),
                 push,
                 ..Default::default()
             };
-            let planner = TaskPlanner::new(
-                &spec,
-                [arm, arm],
-                &geometry,
-                &strip,
-                &TrapezoidTimer,
-                config,
-            );
-            let mut wiper = StraightLinePlanner {
-                limits: flyer.joint_limits().to_vec(),
-            };
-            let mut gripper = wiper.clone();
-            let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
-            let r = planner.plan(&mut [&mut wiper, &mut gripper], &mut rng);
-            if let Ok(p) = &r {
-                assert_eq!(planner.validate_plan(p), Ok(()), "seed {seed}");
-            }
-            r
+            plan_in(&spec, &geometry, config, seed)
         };
         // without pushes: no plan, the boxed-in obstacle named
         match run(false, 1) {
