@@ -518,40 +518,37 @@ impl<'a> TestbedGeometry<'a> {
             .collect::<geom_gjk::Result<Vec<_>>>()?;
         let options = CheckerOptions::default();
         let gripper = bed.arm(ArmId::Gripper);
-        let mut wiper_space = Vec::new();
-        for s in &strips {
-            let space = SweptBox::new(s, WIPER_SPACE_HEIGHT)?;
+        // a checker of the gripper arm against one static shape
+        let gripper_against = |name: &str, shape: &Shape, pose: Pose| -> Result<ArmChecker> {
             let mut w = CollisionWorld::new();
-            w.add_static("wiper space", space.collider().shape(), *space.pose())?;
+            w.add_static(name, shape, pose)?;
             let id = w.add_robot(
                 &gripper.name,
                 Arc::clone(&gripper.collider),
                 gripper.base,
                 &spec.arms[ArmId::Gripper.index()].home,
             )?;
-            wiper_space.push(ArmChecker::new(&w, id, options)?);
+            Ok(ArmChecker::new(&w, id, options)?)
+        };
+        let mut wiper_space = Vec::new();
+        for s in &strips {
+            let space = SweptBox::new(s, WIPER_SPACE_HEIGHT)?;
+            wiper_space.push(gripper_against(
+                "wiper space",
+                space.collider().shape(),
+                *space.pose(),
+            )?);
         }
         // the gripper arm's links (not what it carries) keep the height margin from the
         // surface too: its primitives carry MODEL_MARGIN already, the rest is a floor
         let lift = margins.up - MODEL_MARGIN;
         let gripper_floor = if lift > 0.0 {
-            let mut w = CollisionWorld::new();
             let mut floor = scene.surface.pose();
             floor.translation.z += lift;
-            w.add_static(
-                "surface margin",
-                &Shape::Box {
-                    half_extents: scene.surface.half_extents(),
-                },
-                floor,
-            )?;
-            let id = w.add_robot(
-                &gripper.name,
-                Arc::clone(&gripper.collider),
-                gripper.base,
-                &spec.arms[ArmId::Gripper.index()].home,
-            )?;
-            Some(ArmChecker::new(&w, id, options)?)
+            let slab = Shape::Box {
+                half_extents: scene.surface.half_extents(),
+            };
+            Some(gripper_against("surface margin", &slab, floor)?)
         } else {
             None
         };
