@@ -15,22 +15,20 @@
 //! checked, in bisection order. Both accept exactly the same states.
 
 use anyhow::{Context, Result, bail};
-use geom_gjk::{ArmChecker, CheckerOptions, ClearanceChecker, CollisionWorld, RobotCollider};
+use geom_gjk::{ArmChecker, CheckerOptions, ClearanceChecker, RobotCollider};
 use indicatif::{ProgressBar, ProgressStyle};
-use kin_urdf::RobotModel;
 use motion_rrt::{RrtConnect, RrtConnectConfig, SimplifyConfig, path_length, simplify};
-use nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tamp_core::planning::BoxSampler;
 use tamp_core::{
-    Kinematics, MotionCheck, MotionPlanner, MotionValidator, Pose, Problem, Shape, StateValidator,
-    Termination,
+    MotionCheck, MotionPlanner, MotionValidator, Problem, StateValidator, Termination,
 };
+use xtask::mbm::{ProblemFile, fine_check, panda, world_for};
 
 /// Arguments of `bench-mbm`.
 #[derive(clap::Args, Debug)]
@@ -115,52 +113,6 @@ impl MotionValidator for Planning<'_> {
     }
 }
 
-/// Finger opening of the benchmark's Panda (m from the hand centre, each finger).
-const FINGER_OPENING: f64 = 0.065;
-
-#[derive(Deserialize)]
-struct ProblemFile {
-    joints: Vec<String>,
-    scene: String,
-    problems: Vec<MbmProblem>,
-}
-
-#[derive(Deserialize)]
-struct MbmProblem {
-    #[serde(default)]
-    index: usize,
-    valid: bool,
-    start: Vec<f64>,
-    goals: Vec<Vec<f64>>,
-    #[serde(rename = "box", default)]
-    boxes: Vec<MbmBox>,
-    #[serde(rename = "cylinder", default)]
-    cylinders: Vec<MbmCylinder>,
-    #[serde(rename = "sphere", default)]
-    spheres: Vec<MbmSphere>,
-}
-
-#[derive(Deserialize)]
-struct MbmBox {
-    half_extents: [f64; 3],
-    position: [f64; 3],
-    orientation_quat_xyzw: [f64; 4],
-}
-
-#[derive(Deserialize)]
-struct MbmCylinder {
-    radius: f64,
-    length: f64,
-    position: [f64; 3],
-    orientation_quat_xyzw: [f64; 4],
-}
-
-#[derive(Deserialize)]
-struct MbmSphere {
-    radius: f64,
-    position: [f64; 3],
-}
-
 /// Per-scene figures (the JSON schema of the issue).
 #[derive(Serialize, Debug, Clone)]
 struct SceneReport {
@@ -181,73 +133,6 @@ struct SceneReport {
 #[derive(Serialize)]
 struct Report {
     scenes: Vec<SceneReport>,
-}
-
-fn pose(p: [f64; 3], q: [f64; 4]) -> Pose {
-    let rot = UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[0], q[1], q[2]));
-    Pose::from_parts(Translation3::new(p[0], p[1], p[2]), rot)
-}
-
-/// The Panda with its fingers fixed at [`FINGER_OPENING`], as a collision model.
-fn panda(root: &Path) -> Result<(Arc<RobotCollider>, Vec<String>)> {
-    let urdf = root.join("assets/robots/panda/panda.urdf");
-    let loaded = RobotModel::load(&urdf).with_context(|| format!("loading {}", urdf.display()))?;
-    // Widen the finger travel so that the benchmark's opening is within limits.
-    let text = std::fs::read_to_string(&urdf)?;
-    let widened = text.replace(
-        r#"<limit lower="0" upper="0.04""#,
-        &format!(r#"<limit lower="0" upper="{FINGER_OPENING}""#),
-    );
-    if widened == text {
-        bail!("finger limits not found in {}", urdf.display());
-    }
-    let model = RobotModel::from_urdf_str(&widened)?.with_locked_joints(&[
-        ("panda_finger_joint1", FINGER_OPENING),
-        ("panda_finger_joint2", FINGER_OPENING),
-    ])?;
-    let mut geometry = model.geometry();
-    geometry.allowed = loaded.geometry.allowed.clone();
-    let names = model.joint_names().to_vec();
-    let collider = RobotCollider::from_kinematics(model, &geometry)?;
-    Ok((Arc::new(collider), names))
-}
-
-fn world_for(
-    p: &MbmProblem,
-    robot: &Arc<RobotCollider>,
-) -> Result<(CollisionWorld, geom_gjk::RobotId)> {
-    let mut w = CollisionWorld::new();
-    for (i, b) in p.boxes.iter().enumerate() {
-        let shape = Shape::Box {
-            half_extents: Vector3::from(b.half_extents),
-        };
-        w.add_static(
-            &format!("box{i}"),
-            &shape,
-            pose(b.position, b.orientation_quat_xyzw),
-        )?;
-    }
-    for (i, c) in p.cylinders.iter().enumerate() {
-        let shape = Shape::Cylinder {
-            half_length: 0.5 * c.length,
-            radius: c.radius,
-        };
-        w.add_static(
-            &format!("cyl{i}"),
-            &shape,
-            pose(c.position, c.orientation_quat_xyzw),
-        )?;
-    }
-    for (i, s) in p.spheres.iter().enumerate() {
-        let shape = Shape::Sphere { radius: s.radius };
-        w.add_static(
-            &format!("sph{i}"),
-            &shape,
-            pose(s.position, [0.0, 0.0, 0.0, 1.0]),
-        )?;
-    }
-    let id = w.add_robot("panda", Arc::clone(robot), Pose::identity(), &p.start)?;
-    Ok((w, id))
 }
 
 /// The checker's states in a different order: a segment's `motion_steps` states
@@ -307,39 +192,6 @@ impl MotionValidator for Bisecting<'_> {
     }
 }
 
-/// Independent re-check with `checker` (built with no padding and a tenth of the
-/// planning resolution): each segment interpolated here, by the same reach bound, every
-/// state checked. Returns the
-/// number of segments with a colliding state.
-fn fine_check(path: &[Vec<f64>], checker: &ArmChecker) -> Result<usize> {
-    let reach = checker.joint_reach();
-    let res = checker.options().resolution;
-    let limits = checker.robot().kinematics().joint_limits().to_vec();
-    let mut bad = 0;
-    let mut q = vec![0.0; reach.len()];
-    for w in path.windows(2) {
-        let travel: f64 = w[0]
-            .iter()
-            .zip(&w[1])
-            .zip(reach)
-            .map(|((a, b), r)| (b - a).abs() * r)
-            .sum();
-        let n = ((travel / res).ceil() as usize).max(1);
-        for i in 0..=n {
-            let t = i as f64 / n as f64;
-            for k in 0..q.len() {
-                q[k] = w[0][k] + t * (w[1][k] - w[0][k]);
-            }
-            let within = q.iter().zip(&limits).all(|(x, l)| l.contains(*x));
-            if !within || checker.collides(&q)? {
-                bad += 1;
-                break;
-            }
-        }
-    }
-    Ok(bad)
-}
-
 fn quantile(v: &mut [f64], p: f64) -> f64 {
     if v.is_empty() {
         return f64::NAN;
@@ -355,18 +207,7 @@ fn bench_file(
     robot: &Arc<RobotCollider>,
     joint_names: &[String],
 ) -> Result<SceneReport> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let file: ProblemFile =
-        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
-    if file.joints != joint_names {
-        bail!(
-            "{}: joints {:?} differ from the model's {:?}",
-            path.display(),
-            file.joints,
-            joint_names
-        );
-    }
+    let file = ProblemFile::load(path, joint_names)?;
     let limits = robot.kinematics().joint_limits().to_vec();
     let cfg = RrtConnectConfig {
         range: args.range,
@@ -415,11 +256,7 @@ fn bench_file(
             start: p.start.clone(),
             goals: p.goals.clone(),
         };
-        let seed = args.seed.wrapping_add(if p.index > 0 {
-            p.index as u64
-        } else {
-            k as u64
-        });
+        let seed = p.seed(args.seed, k);
         let mut times = Vec::new();
         let mut first = None;
         for _ in 0..args.repeats.max(1) {
