@@ -610,4 +610,35 @@ impl tamp_core::Kinematics for RobotModel {
     fn link_pose(&self, q: &[f64], link: usize) -> tamp_core::Result<Pose> {
         self.frame_pose(q, link)
     }
+    fn kinematic_tree(&self) -> Option<tamp_core::KinematicTree> {
+        use tamp_core::{TreeJoint, TreeLink};
+        let links = self
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(i, n)| {
+                if i == 0 {
+                    return TreeLink {
+                        parent: 0,
+                        origin: Pose::identity(),
+                        joint: TreeJoint::Fixed,
+                    };
+                }
+                let (index, axis) = (n.q, n.axis);
+                TreeLink {
+                    parent: n.parent,
+                    origin: Pose::from_parts(
+                        Translation3::from(n.trans),
+                        UnitQuaternion::new_normalize(n.rot),
+                    ),
+                    joint: match n.kind {
+                        NodeKind::Fixed => TreeJoint::Fixed,
+                        NodeKind::Revolute => TreeJoint::Revolute { index, axis },
+                        NodeKind::Prismatic => TreeJoint::Prismatic { index, axis },
+                    },
+                }
+            })
+            .collect();
+        Some(tamp_core::KinematicTree { links })
+    }
 }

@@ -377,3 +377,37 @@ proptest::proptest! {
         proptest::prop_assert!((qdd - DVector::from_column_slice(&qd)).amax() < 1e-8);
     }
 }
+
+#[test]
+fn kinematic_tree_reproduces_link_poses() {
+    let mut tested = 0;
+    for name in ["panda", "indy7"] {
+        let Some(model) = common::asset_model(name) else {
+            continue;
+        };
+        tested += 1;
+        let locked = model
+            .with_locked_joints(&[(model.joint_names()[model.dof() - 1].as_str(), 0.01)])
+            .expect("lock the last joint");
+        for m in [model, locked] {
+            let tree = m.kinematic_tree().expect("a URDF model is a tree");
+            tree.validate(m.dof()).expect("valid tree");
+            assert_eq!(tree.links.len(), m.num_links());
+            let mut rng = Pcg64::seed_from_u64(5);
+            let (mut a, mut b) = (
+                vec![Pose::identity(); m.num_links()],
+                vec![Pose::identity(); m.num_links()],
+            );
+            for _ in 0..200 {
+                let q = common::random_q(&m, &mut rng);
+                m.link_poses(&q, &mut a).expect("fk");
+                tree.link_poses(&q, &mut b).expect("tree fk");
+                for (x, y) in a.iter().zip(&b) {
+                    let dp = (x.translation.vector - y.translation.vector).norm();
+                    assert!(dp < 1e-12 && x.rotation.angle_to(&y.rotation) < 1e-9, "{name}");
+                }
+            }
+        }
+    }
+    assert_eq!(tested, 2, "both asset models load");
+}

@@ -17,7 +17,9 @@ pub use control::{Controller, ForceTask, Measurement, Plant, Reference};
 pub use error::{Error, Result};
 pub use feasibility::{FeasibilityPredictor, Prediction};
 pub use geometry::{AllowedCollisions, LinkShape, RobotGeometry, Shape};
-pub use model::{Dynamics, IkError, IkSolution, InverseKinematics, Kinematics};
+pub use model::{
+    Dynamics, IkError, IkSolution, InverseKinematics, KinematicTree, Kinematics, TreeJoint, TreeLink,
+};
 pub use planning::{
     Constraint, MotionCheck, MotionPlanner, MotionValidator, PlanError, PlanStats, Problem,
     Solution, StateSampler, StateValidator, Termination,

@@ -50,6 +50,151 @@ pub trait Kinematics: Send + Sync {
                 len: poses.len(),
             })
     }
+
+    /// The model as a [`KinematicTree`] of fixed transforms and joint axes, for
+    /// consumers that compile their own forward kinematics (batched or vectorised
+    /// collision checks). `None` (the default) where the model has no such form.
+    /// When `Some`, [`KinematicTree::link_poses`] must agree with
+    /// [`Kinematics::link_poses`].
+    fn kinematic_tree(&self) -> Option<KinematicTree> {
+        None
+    }
+}
+
+/// How a link moves relative to its joint frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TreeJoint {
+    /// Rigidly attached.
+    Fixed,
+    /// Rotates by `q[index]` about the unit `axis` (joint frame).
+    Revolute {
+        /// Index into `q`.
+        index: usize,
+        /// Unit axis in the joint frame.
+        axis: Vector3<f64>,
+    },
+    /// Slides by `q[index]` along the unit `axis` (joint frame).
+    Prismatic {
+        /// Index into `q`.
+        index: usize,
+        /// Unit axis in the joint frame.
+        axis: Vector3<f64>,
+    },
+}
+
+/// One link of a [`KinematicTree`]: its pose is `parent * origin * joint(q)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TreeLink {
+    /// Parent link (smaller than this link's index; ignored for the root).
+    pub parent: usize,
+    /// The joint frame in the parent link's frame.
+    pub origin: Pose,
+    /// The joint's motion.
+    pub joint: TreeJoint,
+}
+
+/// A robot's links as a tree of fixed transforms and joints, parents before children
+/// (`links[0]` is the root, at the identity).
+///
+/// ```
+/// use tamp_core::model::{KinematicTree, TreeJoint, TreeLink};
+/// use tamp_core::{Pose, nalgebra::Vector3};
+///
+/// // A link 1 m out along x, rotating about z.
+/// let tree = KinematicTree {
+///     links: vec![
+///         TreeLink { parent: 0, origin: Pose::identity(), joint: TreeJoint::Fixed },
+///         TreeLink {
+///             parent: 0,
+///             origin: Pose::translation(1.0, 0.0, 0.0),
+///             joint: TreeJoint::Revolute { index: 0, axis: Vector3::z() },
+///         },
+///     ],
+/// };
+/// let mut poses = [Pose::identity(); 2];
+/// tree.link_poses(&[std::f64::consts::FRAC_PI_2], &mut poses).unwrap();
+/// assert!((poses[1].translation.vector - Vector3::new(1.0, 0.0, 0.0)).norm() < 1e-12);
+/// assert!((poses[1] * Vector3::x() - Vector3::y()).norm() < 1e-12);
+/// ```
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct KinematicTree {
+    /// `links[i]` for link `i`.
+    pub links: Vec<TreeLink>,
+}
+
+impl KinematicTree {
+    /// Checks the tree: parents before children, unit axes, joint indices below `dof`.
+    pub fn validate(&self, dof: usize) -> Result<()> {
+        for (i, l) in self.links.iter().enumerate().skip(1) {
+            if l.parent >= i {
+                return Err(crate::Error::IndexOutOfRange {
+                    what: "kinematic tree parent",
+                    index: l.parent,
+                    len: i,
+                });
+            }
+            if let TreeJoint::Revolute { index, axis } | TreeJoint::Prismatic { index, axis } =
+                l.joint
+            {
+                if index >= dof {
+                    return Err(crate::Error::IndexOutOfRange {
+                        what: "kinematic tree joint",
+                        index,
+                        len: dof,
+                    });
+                }
+                let n = axis.norm();
+                if !((n - 1.0).abs() < 1e-9) {
+                    return Err(crate::Error::OutOfRange {
+                        what: format!("norm of link {i}'s joint axis"),
+                        value: n,
+                        min: 1.0,
+                        max: 1.0,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The pose of every link at `q` (a reference implementation, f64).
+    pub fn link_poses(&self, q: &[f64], poses: &mut [Pose]) -> Result<()> {
+        crate::error::check_vector("q", q, q.len())?;
+        if poses.len() != self.links.len() {
+            return Err(crate::Error::DimensionMismatch {
+                what: "poses",
+                expected: self.links.len(),
+                got: poses.len(),
+            });
+        }
+        for (i, l) in self.links.iter().enumerate() {
+            let motion = match l.joint {
+                TreeJoint::Fixed => Pose::identity(),
+                TreeJoint::Revolute { index, axis } => {
+                    let x = *q.get(index).ok_or(crate::Error::IndexOutOfRange {
+                        what: "q",
+                        index,
+                        len: q.len(),
+                    })?;
+                    Pose::rotation(axis * x)
+                }
+                TreeJoint::Prismatic { index, axis } => {
+                    let x = *q.get(index).ok_or(crate::Error::IndexOutOfRange {
+                        what: "q",
+                        index,
+                        len: q.len(),
+                    })?;
+                    Pose::from_parts((axis * x).into(), Default::default())
+                }
+            };
+            poses[i] = if i == 0 {
+                l.origin * motion
+            } else {
+                poses[l.parent] * l.origin * motion
+            };
+        }
+        Ok(())
+    }
 }
 
 /// Rigid-body dynamics: `M(q) qdd + C(q, qd) qd + g(q) = tau`.
