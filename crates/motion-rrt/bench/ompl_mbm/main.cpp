@@ -5,7 +5,10 @@
 // bench-mbm` counts them) and the same state check: OMPL's StateValidityChecker calls
 // the project's exact ArmChecker::is_valid (2.5 mm padding) through the C ABI of the
 // ompl-mbm staticlib (src/lib.rs). Ours plans with RrtConnect + ClearanceChecker exactly
-// as bench-mbm does (range 1.0, seed + index, 5 mm resolution).
+// as bench-mbm does (range 1.0, seed + index, 5 mm resolution) and, as a third column
+// ("ours-d"), with OMPL's DiscreteMotionValidator scheme written in Rust over the same
+// ArmChecker (src/lib.rs, OmplOrder: same step, end state first, then OMPL's bisection
+// queue), which separates the planners' own overhead from the motion check's.
 //
 // OMPL side: RealVectorStateSpace(7) with the joint limits, RRTConnect with range 1.0,
 // the default DiscreteMotionValidator with its longest valid segment set to
@@ -105,8 +108,10 @@ struct Run {
 struct SceneStats {
   std::string name;
   size_t total = 0, marked_invalid = 0, valid = 0;
-  size_t solved_ours = 0, solved_ompl = 0;
-  std::vector<double> ours_us, ompl_us, ratios, ours_states, ompl_checks;
+  size_t solved_ours = 0, solved_disc = 0, solved_ompl = 0;
+  long failed_ours = 0, failed_disc = 0, failed_ompl = 0;  // runs, of valid * repeats
+  std::vector<double> ours_us, disc_us, ompl_us, ratios, disc_ratios;
+  std::vector<double> ours_states, disc_states, ompl_checks;
   long ours_fine = 0, ompl_fine = 0, ompl_bad_waypoints = 0, ompl_bad_ends = 0;
   long check_errors = 0;
 };
@@ -174,15 +179,20 @@ SceneStats bench(const std::string &path, const Options &opt, std::FILE *csv) {
     planner->setProblemDefinition(pdef);
     planner->setup();
 
-    std::vector<Run> ours, ompl;
-    const bool ours_first = (i % 2) == 0;
+    std::vector<Run> ours, discrete, ompl;
     for (int r = 0; r < opt.repeats; ++r) {
-      for (int turn = 0; turn < 2; ++turn) {
-        if ((turn == 0) == ours_first) {
+      // The three planners in turn, the order rotating from one problem to the next.
+      for (int turn = 0; turn < 3; ++turn) {
+        const int who = static_cast<int>((i + turn) % 3);
+        if (who == 0 || who == 1) {
           MbmOursResult res;
-          if (mbm_plan_ours(s, i, opt.seed, opt.timeout_s, r == 0 ? 1 : 0, &res) != 0)
-            fail("plan ours");
-          ours.push_back({res.solved == 1, res.plan_us, static_cast<double>(res.states)});
+          const int check = r == 0 ? 1 : 0;
+          const int rc = who == 0 ? mbm_plan_ours(s, i, opt.seed, opt.timeout_s, check, &res)
+                                  : mbm_plan_ours_ompl_order(s, i, opt.seed, opt.timeout_s,
+                                                             check, &res);
+          if (rc != 0) fail("plan ours");
+          (who == 0 ? ours : discrete)
+              .push_back({res.solved == 1, res.plan_us, static_cast<double>(res.states)});
           if (r == 0 && res.solved == 1) out.ours_fine += res.fine_failures;
         } else {
           planner->clear();
@@ -234,10 +244,23 @@ SceneStats bench(const std::string &path, const Options &opt, std::FILE *csv) {
       checks = quantile(c, 0.5);
       return quantile(t, 0.5);
     };
-    bool ours_ok = false, ompl_ok = false;
-    double ours_states = 0.0, ompl_checks = 0.0;
+    bool ours_ok = false, disc_ok = false, ompl_ok = false;
+    double ours_states = 0.0, disc_states = 0.0, ompl_checks = 0.0;
     const double ours_us = med(ours, ours_ok, ours_states);
+    const double disc_us = med(discrete, disc_ok, disc_states);
     const double ompl_us = med(ompl, ompl_ok, ompl_checks);
+    auto failures = [](const std::vector<Run> &runs) {
+      return std::count_if(runs.begin(), runs.end(), [](const Run &r) { return !r.solved; });
+    };
+    out.failed_ours += failures(ours);
+    out.failed_disc += failures(discrete);
+    out.failed_ompl += failures(ompl);
+    if (disc_ok) {
+      ++out.solved_disc;
+      out.disc_us.push_back(disc_us);
+      out.disc_states.push_back(disc_states);
+    }
+    if (disc_ok && ompl_ok) out.disc_ratios.push_back(ompl_us / disc_us);
     if (ours_ok) {
       ++out.solved_ours;
       out.ours_us.push_back(ours_us);
@@ -250,9 +273,9 @@ SceneStats bench(const std::string &path, const Options &opt, std::FILE *csv) {
     }
     if (ours_ok && ompl_ok) out.ratios.push_back(ompl_us / ours_us);
     if (csv)
-      std::fprintf(csv, "%s,%zu,%d,%.3f,%.0f,%d,%.3f,%.0f\n", out.name.c_str(), index,
-                   ours_ok ? 1 : 0, ours_us, ours_states, ompl_ok ? 1 : 0, ompl_us,
-                   ompl_checks);
+      std::fprintf(csv, "%s,%zu,%d,%.3f,%.0f,%d,%.3f,%.0f,%d,%.3f,%.0f\n", out.name.c_str(),
+                   index, ours_ok ? 1 : 0, ours_us, ours_states, disc_ok ? 1 : 0, disc_us,
+                   disc_states, ompl_ok ? 1 : 0, ompl_us, ompl_checks);
     if (tty) std::fprintf(stderr, "\r%s %zu/%zu", out.name.c_str(), i + 1, n);
   }
   if (tty) std::fprintf(stderr, "\r%*s\r", 40, "");
@@ -298,7 +321,8 @@ int main(int argc, char **argv) {
       std::fprintf(stderr, "ompl_mbm: cannot write %s\n", opt.csv.c_str());
       return 1;
     }
-    std::fprintf(csv, "scene,index,ours_solved,ours_us,ours_states,ompl_solved,ompl_us,ompl_checks\n");
+    std::fprintf(csv, "scene,index,ours_solved,ours_us,ours_states,ours_ompl_order_solved,"
+                      "ours_ompl_order_us,ours_ompl_order_states,ompl_solved,ompl_us,ompl_checks\n");
   }
   std::printf("load before: %s; repeats %d, timeout %.3g s, seed %lu\n", loadavg().c_str(),
               opt.repeats, opt.timeout_s, opt.seed);
@@ -306,30 +330,43 @@ int main(int argc, char **argv) {
   for (const auto &f : opt.files) scenes.push_back(bench(f, opt, csv));
   if (csv) std::fclose(csv);
 
-  std::printf("%-17s %5s %6s %11s %10s %10s %10s %10s %8s %8s %12s %12s\n", "scene", "valid",
-              "solved", "(ours/ompl)", "ours med", "ours p95", "ompl med", "ompl p95",
-              "med/med", "med(q/q)", "states ours", "checks ompl");
-  std::vector<double> all_ratios;
+  std::printf("\nours = our RrtConnect + ClearanceChecker (bench-mbm); ours-d = our RrtConnect + "
+              "OMPL's discrete motion check over the same ArmChecker; OMPL = RRTConnect + "
+              "DiscreteMotionValidator. Times: median over problems of each problem's median "
+              "run (us), problems every run of which solved.\n");
+  std::printf("%-17s %5s %14s %9s %9s %9s %9s %9s %9s %8s %8s %8s %7s %7s %7s\n", "scene",
+              "valid", "solved o/d/O", "ours med", "ours p95", "ours-d md", "ours-d 95",
+              "OMPL med", "OMPL p95", "med/med", "med(q/q)", "O/d q/q", "st ours",
+              "st ours-d", "st OMPL");
+  std::vector<double> all_ratios, all_disc;
   bool bad = false;
   for (const auto &sc : scenes) {
-    char solved[32];
-    std::snprintf(solved, sizeof solved, "%zu/%zu", sc.solved_ours, sc.solved_ompl);
+    char solved[48];
+    std::snprintf(solved, sizeof solved, "%zu/%zu/%zu", sc.solved_ours, sc.solved_disc,
+                  sc.solved_ompl);
     const double ours_med = quantile(sc.ours_us, 0.5), ompl_med = quantile(sc.ompl_us, 0.5);
-    std::printf("%-17s %5zu %18s %8.1fus %8.1fus %8.1fus %8.1fus %7.1fx %7.1fx %12.0f %12.0f\n",
+    std::printf("%-17s %5zu %14s %9.1f %9.1f %9.1f %9.1f %9.1f %9.1f %7.1fx %7.1fx %7.2fx %7.0f "
+                "%7.0f %7.0f\n",
                 sc.name.c_str(), sc.valid, solved, ours_med, quantile(sc.ours_us, 0.95),
-                ompl_med, quantile(sc.ompl_us, 0.95), ompl_med / ours_med,
-                quantile(sc.ratios, 0.5), quantile(sc.ours_states, 0.5),
-                quantile(sc.ompl_checks, 0.5));
+                quantile(sc.disc_us, 0.5), quantile(sc.disc_us, 0.95), ompl_med,
+                quantile(sc.ompl_us, 0.95), ompl_med / ours_med, quantile(sc.ratios, 0.5),
+                quantile(sc.disc_ratios, 0.5), quantile(sc.ours_states, 0.5),
+                quantile(sc.disc_states, 0.5), quantile(sc.ompl_checks, 0.5));
     all_ratios.insert(all_ratios.end(), sc.ratios.begin(), sc.ratios.end());
-    std::printf("  %s: file %zu problems (%zu marked invalid); fine-check failures ours %ld, "
-                "OMPL %ld; OMPL waypoints invalid %ld, paths not start-to-goal %ld; check "
-                "errors %ld; per-problem ratio min %.1fx max %.1fx\n",
-                sc.name.c_str(), sc.total, sc.marked_invalid, sc.ours_fine, sc.ompl_fine,
-                sc.ompl_bad_waypoints, sc.ompl_bad_ends, sc.check_errors,
+    all_disc.insert(all_disc.end(), sc.disc_ratios.begin(), sc.disc_ratios.end());
+    std::printf("  %s: file %zu problems (%zu marked invalid); runs unsolved ours %ld, ours-d "
+                "%ld, OMPL %ld (of %zu); fine-check failures ours+ours-d %ld, OMPL %ld; OMPL "
+                "waypoints invalid %ld, paths not start-to-goal %ld; check errors %ld; "
+                "per-problem OMPL/ours min %.1fx max %.1fx\n",
+                sc.name.c_str(), sc.total, sc.marked_invalid, sc.failed_ours, sc.failed_disc,
+                sc.failed_ompl, sc.valid * static_cast<size_t>(opt.repeats), sc.ours_fine,
+                sc.ompl_fine, sc.ompl_bad_waypoints, sc.ompl_bad_ends, sc.check_errors,
                 quantile(sc.ratios, 0.0), quantile(sc.ratios, 1.0));
     bad = bad || sc.ours_fine || sc.ompl_fine || sc.ompl_bad_waypoints || sc.ompl_bad_ends ||
           sc.check_errors;
   }
+  std::printf("all scenes: median of per-problem ratios OMPL / ours-d %.2fx over %zu problems\n",
+              quantile(all_disc, 0.5), all_disc.size());
   std::printf("all scenes: median of per-problem ratios (OMPL time / ours) %.1fx over %zu "
               "problems solved by both\n",
               quantile(all_ratios, 0.5), all_ratios.size());

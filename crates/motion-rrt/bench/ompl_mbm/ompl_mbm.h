@@ -36,6 +36,9 @@ double mbm_resolution(double *padding);
 int mbm_is_valid(const MbmScene *s, size_t i, const double *q);
 int mbm_plan_ours(MbmScene *s, size_t i, uint64_t seed, double timeout_s, int check,
                   MbmOursResult *out);
+/* Our planner with OMPL's DiscreteMotionValidator scheme over the same ArmChecker. */
+int mbm_plan_ours_ompl_order(MbmScene *s, size_t i, uint64_t seed, double timeout_s, int check,
+                             MbmOursResult *out);
 int64_t mbm_fine_check(const MbmScene *s, size_t i, const double *path, size_t n);
 
 #ifdef __cplusplus

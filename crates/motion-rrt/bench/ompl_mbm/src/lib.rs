@@ -22,12 +22,16 @@ use motion_rrt::{RrtConnect, RrtConnectConfig};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use std::cell::RefCell;
+use std::collections::VecDeque;
 use std::ffi::{CStr, CString, c_char, c_int};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 use tamp_core::planning::BoxSampler;
-use tamp_core::{MotionPlanner, Problem, StateValidator, Termination};
+use tamp_core::{
+    MotionCheck, MotionPlanner, MotionValidator, Problem, StateValidator, Termination,
+};
 use xtask::mbm::{ProblemFile, fine_check, panda, world_for};
 
 /// Segment resolution of the planning validator (m), as `bench-mbm`'s default.
@@ -175,14 +179,16 @@ impl Scene {
             .ok_or_else(|| anyhow!("problem {i} of {}", self.problems.len()))
     }
 
-    /// Plans problem `i` with our RRT-Connect and the clearance checker, exactly as
-    /// `bench-mbm` does; `check` runs the fine check on the raw path (not timed).
+    /// Plans problem `i` with our RRT-Connect and `validator` (the clearance checker:
+    /// exactly as `bench-mbm` does); `check` runs the fine check on the raw path (not
+    /// timed).
     pub fn plan_ours(
         &mut self,
         i: usize,
         seed: u64,
         timeout: Duration,
         check: bool,
+        validator: Validator,
     ) -> Result<OursResult> {
         let p = self
             .problems
@@ -193,15 +199,23 @@ impl Scene {
             goals: p.goals.clone(),
         };
         let seed = seed.wrapping_add(p.seed_offset);
+        let discrete = OmplOrder::new(&p.checker);
+        let v: &dyn MotionValidator = match validator {
+            Validator::Clearance => &p.clearance,
+            Validator::OmplOrder => &discrete,
+        };
         let before = p.clearance.states_checked();
         let mut rng = Pcg64::seed_from_u64(seed);
         self.planner.clear();
         let term = Termination::timeout(timeout);
         let t0 = Instant::now();
-        let r = self.planner.solve(&problem, &p.clearance, &term, &mut rng);
+        let r = self.planner.solve(&problem, v, &term, &mut rng);
         let plan_us = t0.elapsed().as_secs_f64() * 1e6;
         let after = p.clearance.states_checked();
-        let states = (after.0 + after.1).saturating_sub(before.0 + before.1);
+        let states = match validator {
+            Validator::Clearance => (after.0 + after.1).saturating_sub(before.0 + before.1),
+            Validator::OmplOrder => discrete.states(),
+        };
         let mut out = OursResult {
             solved: 0,
             plan_us,
@@ -217,6 +231,124 @@ impl Scene {
             }
         }
         Ok(out)
+    }
+}
+
+/// The motion validator our planner runs with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Validator {
+    /// `geom_gjk::ClearanceChecker` (bench-mbm's default): segments certified by
+    /// distance lower bounds.
+    Clearance,
+    /// [`OmplOrder`] over the planning `ArmChecker`: the states OMPL's
+    /// `DiscreteMotionValidator` checks, in its order.
+    OmplOrder,
+}
+
+/// OMPL's `DiscreteMotionValidator` in Rust over the planning `ArmChecker`: a segment
+/// of joint-space length `d` is split into `ceil(d / step)` pieces with
+/// `step = resolution / ||reach||_2` (the same step the C++ side gives OMPL); the end
+/// state is checked first, then the interior states in OMPL's breadth-first bisection
+/// order (its queue of index ranges). The start state is taken as valid, as OMPL does.
+/// So our planner does the same kind and number of checks as OMPL's, and the
+/// comparison shows the planners' own overhead.
+pub struct OmplOrder<'a> {
+    checker: &'a ArmChecker,
+    step: f64,
+    states: AtomicU64,
+}
+
+thread_local! {
+    /// `OmplOrder`'s interpolated state and bisection queue (kept between calls).
+    static ORDER_SCRATCH: RefCell<(Vec<f64>, VecDeque<(usize, usize)>)> =
+        RefCell::new((Vec::with_capacity(16), VecDeque::with_capacity(64)));
+}
+
+impl<'a> OmplOrder<'a> {
+    /// The validator over `checker`, with `step = resolution / ||reach||_2`.
+    pub fn new(checker: &'a ArmChecker) -> Self {
+        let norm = checker
+            .joint_reach()
+            .iter()
+            .map(|r| r * r)
+            .sum::<f64>()
+            .sqrt();
+        Self {
+            checker,
+            step: checker.options().resolution / norm,
+            states: AtomicU64::new(0),
+        }
+    }
+
+    /// The longest joint-space (L2) distance between two checked states (rad).
+    pub fn step(&self) -> f64 {
+        self.step
+    }
+
+    /// States checked so far.
+    pub fn states(&self) -> u64 {
+        self.states.load(Ordering::Relaxed)
+    }
+}
+
+impl StateValidator for OmplOrder<'_> {
+    fn dof(&self) -> usize {
+        self.checker.dof()
+    }
+    fn is_valid(&self, q: &[f64]) -> bool {
+        self.states.fetch_add(1, Ordering::Relaxed);
+        self.checker.is_valid(q)
+    }
+}
+
+impl MotionValidator for OmplOrder<'_> {
+    fn check_motion(&self, a: &[f64], b: &[f64]) -> MotionCheck {
+        let invalid = MotionCheck::Invalid { last_valid: 0.0 };
+        let n = self.checker.dof();
+        if a.len() != n || b.len() != n || !self.is_valid(b) {
+            return invalid;
+        }
+        let d = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (y - x) * (y - x))
+            .sum::<f64>()
+            .sqrt();
+        let nd = (d / self.step).ceil();
+        if !nd.is_finite() {
+            return invalid;
+        }
+        let nd = nd as usize;
+        if nd < 2 {
+            return MotionCheck::Valid;
+        }
+        ORDER_SCRATCH.with(|cell| {
+            let Ok(mut scratch) = cell.try_borrow_mut() else {
+                return invalid;
+            };
+            let (q, queue) = &mut *scratch;
+            q.clear();
+            q.resize(n, 0.0);
+            queue.clear();
+            queue.push_back((1, nd - 1));
+            while let Some((x, y)) = queue.pop_front() {
+                let mid = (x + y) / 2;
+                let t = mid as f64 / nd as f64;
+                for k in 0..n {
+                    q[k] = a[k] + t * (b[k] - a[k]);
+                }
+                if !self.is_valid(q) {
+                    return invalid;
+                }
+                if x < mid {
+                    queue.push_back((x, mid - 1));
+                }
+                if y > mid {
+                    queue.push_back((mid + 1, y));
+                }
+            }
+            MotionCheck::Valid
+        })
     }
 }
 
@@ -467,6 +599,39 @@ pub unsafe extern "C" fn mbm_plan_ours(
     check: c_int,
     out: *mut OursResult,
 ) -> c_int {
+    // SAFETY: forwarded contract.
+    unsafe { plan(s, i, seed, timeout_s, check, Validator::Clearance, out) }
+}
+
+/// As [`mbm_plan_ours`], with [`OmplOrder`] (OMPL's discrete motion check over the
+/// same `ArmChecker`) instead of the clearance checker.
+///
+/// # Safety
+/// As [`mbm_plan_ours`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mbm_plan_ours_ompl_order(
+    s: *mut Scene,
+    i: usize,
+    seed: u64,
+    timeout_s: f64,
+    check: c_int,
+    out: *mut OursResult,
+) -> c_int {
+    // SAFETY: forwarded contract.
+    unsafe { plan(s, i, seed, timeout_s, check, Validator::OmplOrder, out) }
+}
+
+/// # Safety
+/// As [`mbm_plan_ours`].
+unsafe fn plan(
+    s: *mut Scene,
+    i: usize,
+    seed: u64,
+    timeout_s: f64,
+    check: c_int,
+    validator: Validator,
+    out: *mut OursResult,
+) -> c_int {
     guard(-1, || {
         // SAFETY: a live handle used by this thread only.
         let s = unsafe { s.as_mut() }.ok_or_else(|| anyhow!("null scene"))?;
@@ -474,7 +639,7 @@ pub unsafe extern "C" fn mbm_plan_ours(
             bail!("null output");
         }
         let timeout = Duration::try_from_secs_f64(timeout_s)?;
-        let r = s.plan_ours(i, seed, timeout, check != 0)?;
+        let r = s.plan_ours(i, seed, timeout, check != 0, validator)?;
         // SAFETY: non-null and writable by contract.
         unsafe { *out = r };
         Ok(0)
@@ -569,6 +734,22 @@ mod tests {
             let bent = [q, far, g].concat();
             assert_eq!(mbm_fine_check(s, 0, bent.as_ptr(), 3), 2);
             assert_eq!(mbm_plan_ours(s, 0, 1, -1.0, 0, &mut out), -1);
+            let mut discrete = OursResult::default();
+            assert_eq!(mbm_plan_ours_ompl_order(s, 0, 1, 1.0, 1, &mut discrete), 0);
+            assert_eq!((discrete.solved, discrete.fine_failures), (1, 0));
+            assert!(discrete.states > 0);
+            // OMPL's scheme checks the end state and every interior state once.
+            let sc = &*s;
+            let check = OmplOrder::new(&sc.problems[0].checker);
+            let mut b = q;
+            b[5] += 0.05;
+            assert!(check.is_valid(&b));
+            let before = check.states();
+            assert!(check.check_motion(&q, &b).is_valid());
+            let nd = (0.05 / check.step()).ceil() as u64;
+            assert!(nd >= 2, "{nd} pieces");
+            assert_eq!(check.states() - before, nd);
+            assert!(!check.check_motion(&q, &far).is_valid());
             mbm_close(s);
             let missing = CString::new("/nonexistent.json").unwrap_or_default();
             assert!(mbm_open(missing.as_ptr()).is_null());
