@@ -258,9 +258,12 @@ pub struct OmplOrder<'a> {
     states: AtomicU64,
 }
 
+/// `OmplOrder`'s interpolated state and queue of index ranges still to bisect.
+type OrderScratch = (Vec<f64>, VecDeque<(usize, usize)>);
+
 thread_local! {
-    /// `OmplOrder`'s interpolated state and bisection queue (kept between calls).
-    static ORDER_SCRATCH: RefCell<(Vec<f64>, VecDeque<(usize, usize)>)> =
+    /// Kept between calls, so that checks do not allocate.
+    static ORDER_SCRATCH: RefCell<OrderScratch> =
         RefCell::new((Vec::with_capacity(16), VecDeque::with_capacity(64)));
 }
 
