@@ -28,7 +28,10 @@ use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use svm_train::{Confusion, Dataset, GridPoint, GridSearch, SvcParams, train, train_edited};
+use svm_train::{
+    Confusion, Dataset, GridPoint, GridSearch, HoldoutPoint, HoldoutResult, HoldoutSearch,
+    SvcParams, pick_best, train, train_edited,
+};
 use tamp_core::planning::uniform01;
 use tamp_core::scene::Scene;
 use tamp_core::{InverseKinematics, Kinematics, MotionPlanner, Pose, Problem, Termination};
@@ -116,6 +119,42 @@ pub struct Args {
     /// and the same accuracy (98.51 vs 98.46 %; unedited 98.47 %, 7003 SVs).
     #[arg(long, default_value_t = 2.0)]
     pub edit_gamma_factor: f64,
+    /// Held-out selection: the last N training poses are held out, each candidate
+    /// around the fine grid's pick is trained (and edited, with --edit) on the rest
+    /// and scored on them, the best within --max-sv is trained on the whole set.
+    /// 0: the fine grid's pick is trained directly. Cross-validation on a subsample
+    /// favours wide kernels that underfit the whole set.
+    #[arg(long, default_value_t = 0)]
+    pub holdout: usize,
+    /// Rows (a prefix) the held-out candidates are trained on; 0: all but the
+    /// held-out slice.
+    #[arg(long, default_value_t = 0)]
+    pub holdout_fit: usize,
+    /// Offsets (log2) added to the fine grid's log2 gamma for the held-out selection
+    /// (with --holdout-gamma-absolute: the log2 gammas themselves).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        default_value = "0,1,2"
+    )]
+    pub holdout_log2_gamma: Vec<f64>,
+    /// --holdout-log2-gamma lists log2 gammas, not offsets (the inputs are
+    /// standardised, so a gamma means about the same width in every encoding).
+    #[arg(long)]
+    pub holdout_gamma_absolute: bool,
+    /// Offsets (log2) added to the fine grid's log2 C for the held-out selection.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        default_value = "0"
+    )]
+    pub holdout_log2_c: Vec<f64>,
+    /// Support-vector budget of the held-out selection (prediction time grows with
+    /// the support vectors: about 2,200 keep the median under 2 us on this machine).
+    #[arg(long, default_value_t = 2200)]
+    pub max_sv: usize,
 }
 
 fn parse_encoding(s: &str) -> Result<Encoding, String> {
@@ -628,7 +667,7 @@ fn train_model(
     let mut ranked = scores.clone();
     ranked.sort_by(|a, b| b.2.cv_accuracy.total_cmp(&a.2.cv_accuracy));
     let n_fine = args.fine_subsample.min(train_set.len());
-    let mut best_fine: Option<(Encoding, f64, GridPoint)> = None;
+    let mut fine_all: Vec<(Encoding, f64, GridPoint)> = Vec::new();
     for &(enc, weight, best) in ranked.iter().take(args.fine_candidates.max(1)) {
         let (x, _) = design(train_set, enc, weight)?;
         let t0 = Instant::now();
@@ -654,17 +693,65 @@ fn train_model(
             fine.best.log2_gamma,
             t0.elapsed().as_secs_f64()
         );
-        if best_fine.is_none_or(|b| fine.best.cv_accuracy > b.2.cv_accuracy) {
-            best_fine = Some((enc, weight, fine.best));
-        }
+        fine_all.push((enc, weight, fine.best));
     }
-    let (enc, weight, fine_best) = best_fine.context("no fine grid ran")?;
+    let best_fine = pick(&fine_all)?;
+    // Held out: every fine candidate (encoding and weight) with its offsets, scored
+    // at (nearly) the final size; the best within the SV budget across all of them.
+    let (enc, weight, log2_c, log2_gamma, holdout_note) = if args.holdout > 0 {
+        let mut all: Vec<(Encoding, f64, HoldoutPoint)> = Vec::new();
+        for &(enc, w, fine) in &fine_all {
+            let (x, _) = design(train_set, enc, w)?;
+            let r = holdout_stage(robot, enc, w, &x, &train_set.labels, &fine, &base, args)?;
+            all.extend(r.evaluated.into_iter().map(|p| (enc, w, p)));
+        }
+        let points: Vec<HoldoutPoint> = all.iter().map(|a| a.2.clone()).collect();
+        let (enc, w, best) = all
+            .get(pick_best(&points, args.max_sv))
+            .cloned()
+            .context("no held-out candidate")?;
+        eprintln!(
+            "{robot}: held-out pick {} (azimuth weight {w}), C = 2^{}, gamma = 2^{}: accuracy {:.4}, {} SVs",
+            enc.name(),
+            best.log2_c,
+            best.log2_gamma,
+            best.accuracy.all_acc,
+            best.n_sv
+        );
+        let scores: Vec<String> = all
+            .iter()
+            .map(|(e, w, p)| {
+                format!(
+                    "{} w{w} 2^{}/2^{}: {:.4} ({} SVs)",
+                    e.name(),
+                    p.log2_c,
+                    p.log2_gamma,
+                    p.accuracy.all_acc,
+                    p.n_sv
+                )
+            })
+            .collect();
+        let n_fit = holdout_fit_size(train_set.len(), args)?;
+        let note = format!(
+            "; encoding, C and gamma chosen on the last {} training poses held out (each \
+             candidate trained on the first {n_fit}{}, at most {} SVs; encoding weight C/gamma: \
+             accuracy): {}; the pick retrained on all",
+            args.holdout,
+            if args.edit { ", edited" } else { "" },
+            args.max_sv,
+            scores.join(", ")
+        );
+        (enc, w, best.log2_c, best.log2_gamma, note)
+    } else {
+        let (enc, w, f) = best_fine;
+        (enc, w, f.log2_c, f.log2_gamma, String::new())
+    };
+    let fine = best_fine.2;
     let (x, scaler) = design(train_set, enc, weight)?;
-    let fine = fine_best;
-    let params = base.with_c_gamma(fine.c(), fine.gamma())?;
+    let params = base.with_c_gamma(log2_c.exp2(), log2_gamma.exp2())?;
     let t0 = Instant::now();
     let (model, edit_note) = if args.edit {
-        let second = base.with_c_gamma(fine.c(), fine.gamma() * args.edit_gamma_factor)?;
+        let second = base.with_c_gamma(params.c(), params.gamma() * args.edit_gamma_factor)?;
         let e = train_edited(&x, enc.dim(), &train_set.labels, &params, &second)?;
         let note = format!(
             "; edited: the first model ({} SVs) misclassified {} of {} training samples, \
@@ -742,10 +829,87 @@ fn train_model(
                 weight,
                 n_fine,
                 args.fine_candidates
-            ) + &edit_note,
+            ) + &holdout_note
+                + &edit_note,
         },
     };
     Ok((file, train_s))
+}
+
+/// Rows the held-out selection trains on: the first `--holdout-fit` (all but the
+/// held-out slice when 0 or larger).
+fn holdout_fit_size(n: usize, args: &Args) -> Result<usize> {
+    let avail = n
+        .checked_sub(args.holdout)
+        .filter(|&k| k > 0)
+        .with_context(|| format!("--holdout {} leaves no training poses of {n}", args.holdout))?;
+    Ok(if args.holdout_fit == 0 {
+        avail
+    } else {
+        args.holdout_fit.min(avail)
+    })
+}
+
+/// The held-out selection (`--holdout`) for one encoding: candidates around its
+/// fine grid's pick trained on the first rows of `x` (see [`holdout_fit_size`]),
+/// scored on the last `args.holdout` rows.
+#[allow(clippy::too_many_arguments)]
+fn holdout_stage(
+    robot: &str,
+    enc: Encoding,
+    weight: f64,
+    x: &[f64],
+    labels: &[bool],
+    fine: &GridPoint,
+    base: &svm_train::SvcValidParams,
+    args: &Args,
+) -> Result<HoldoutResult> {
+    let dim = enc.dim();
+    let n_fit = holdout_fit_size(labels.len(), args)?;
+    let n_val = labels.len() - args.holdout;
+    let mut candidates = Vec::new();
+    for &dc in &args.holdout_log2_c {
+        for &dg in &args.holdout_log2_gamma {
+            let g0 = if args.holdout_gamma_absolute {
+                0.0
+            } else {
+                fine.log2_gamma
+            };
+            candidates.push((fine.log2_c + dc, g0 + dg));
+        }
+    }
+    let search = HoldoutSearch {
+        candidates,
+        edit_gamma_factor: args.edit.then_some(args.edit_gamma_factor),
+        max_sv: args.max_sv,
+    };
+    let t0 = Instant::now();
+    let r = search.run(
+        &x[..n_fit * dim],
+        &labels[..n_fit],
+        &x[n_val * dim..],
+        &labels[n_val..],
+        dim,
+        base,
+    )?;
+    for p in &r.evaluated {
+        eprintln!(
+            "{robot}: held out {} ({} w{weight}, trained on {n_fit}): C = 2^{}, gamma = 2^{}: accuracy {:.4} (feasible {:.4}), {} SVs",
+            args.holdout,
+            enc.name(),
+            p.log2_c,
+            p.log2_gamma,
+            p.accuracy.all_acc,
+            p.accuracy.feasible_acc,
+            p.n_sv
+        );
+    }
+    eprintln!(
+        "{robot}: held-out search for {} took {:.1} s",
+        enc.name(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(r)
 }
 
 /// What [`evaluate`] measures.
@@ -1046,6 +1210,12 @@ mod tests {
             edit: true,
             fine_candidates: 2,
             edit_gamma_factor: 1.0,
+            holdout: 0,
+            holdout_fit: 0,
+            holdout_gamma_absolute: false,
+            holdout_log2_gamma: vec![0.0],
+            holdout_log2_c: vec![0.0],
+            max_sv: 2200,
         };
         for name in ["indy7", "panda"] {
             let setup = setup_robot(name, &scene, &args)?;
@@ -1113,6 +1283,65 @@ mod tests {
             labels_file(dir, "panda", "labels", &args),
             dir.join("panda-labels-s4.csv")
         );
+    }
+
+    /// `--holdout` takes negative offsets, refuses to hold out everything, trains
+    /// on `--holdout-fit` rows and scores every candidate (the fine pick plus the
+    /// offsets), the wide kernel worse on the synthetic shell.
+    #[test]
+    fn holdout_stage_scores_the_offsets() -> Result<()> {
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            args: Args,
+        }
+        let mut args = <Cli as clap::Parser>::parse_from([
+            "train-svm",
+            "--holdout",
+            "400",
+            "--holdout-log2-gamma",
+            "-8,0",
+            "--holdout-log2-c",
+            "-1,0",
+        ])
+        .args;
+        assert_eq!(args.holdout_log2_gamma, vec![-8.0, 0.0]);
+        let data = svm_train::synthetic::reach_shell(1200, 5);
+        let enc = Encoding::AxisVector;
+        let x = data.encode(enc);
+        let fine = GridPoint {
+            log2_c: 6.0,
+            log2_gamma: 0.0,
+            cv_accuracy: 0.9,
+        };
+        let base = SvcParams::new(1.0, 1.0).check()?;
+        let r = holdout_stage("t", enc, 1.0, &x, &data.labels, &fine, &base, &args)?;
+        let got: Vec<(f64, f64)> = r
+            .evaluated
+            .iter()
+            .map(|p| (p.log2_c, p.log2_gamma))
+            .collect();
+        assert_eq!(got, vec![(5.0, -8.0), (5.0, 0.0), (6.0, -8.0), (6.0, 0.0)]);
+        assert_eq!(
+            r.best().log2_gamma,
+            0.0,
+            "gamma 2^-8 is far too wide for the shell"
+        );
+        assert!(r.evaluated.iter().all(|p| p.accuracy.n == 400));
+        assert_eq!(holdout_fit_size(1200, &args)?, 800);
+        args.holdout_gamma_absolute = true;
+        let fine_wide = GridPoint {
+            log2_gamma: -5.0,
+            ..fine
+        };
+        let r = holdout_stage("t", enc, 1.0, &x, &data.labels, &fine_wide, &base, &args)?;
+        let got: Vec<f64> = r.evaluated.iter().map(|p| p.log2_gamma).collect();
+        assert_eq!(got, vec![-8.0, 0.0, -8.0, 0.0], "absolute, not offsets");
+        args.holdout_fit = 300;
+        assert_eq!(holdout_fit_size(1200, &args)?, 300);
+        args.holdout = 1200;
+        assert!(holdout_stage("t", enc, 1.0, &x, &data.labels, &fine, &base, &args).is_err());
+        Ok(())
     }
 
     #[test]
