@@ -15,7 +15,7 @@
 //! checked, in bisection order. Both accept exactly the same states.
 
 use anyhow::{Context, Result, bail};
-use geom_gjk::{ArmChecker, CheckerOptions, ClearanceChecker, RobotCollider};
+use geom_gjk::{ArmChecker, BatchChecker, CheckerOptions, ClearanceChecker, RobotCollider};
 use indicatif::{ProgressBar, ProgressStyle};
 use motion_rrt::{RrtConnect, RrtConnectConfig, SimplifyConfig, path_length, simplify};
 use rand::SeedableRng;
@@ -81,12 +81,16 @@ pub enum CheckerKind {
     Clearance,
     /// `geom_gjk::ArmChecker`, states in bisection order.
     Steps,
+    /// `geom_gjk::BatchChecker`: clearance bounds of eight states at a time (f32
+    /// lanes, compiled forward kinematics).
+    Batch,
 }
 
 /// Either planning validator.
 enum Planning<'a> {
     Clearance(Box<ClearanceChecker>),
     Steps(Bisecting<'a>),
+    Batch(Box<BatchChecker>),
 }
 
 impl StateValidator for Planning<'_> {
@@ -94,12 +98,14 @@ impl StateValidator for Planning<'_> {
         match self {
             Planning::Clearance(c) => c.dof(),
             Planning::Steps(c) => c.dof(),
+            Planning::Batch(c) => c.dof(),
         }
     }
     fn is_valid(&self, q: &[f64]) -> bool {
         match self {
             Planning::Clearance(c) => c.is_valid(q),
             Planning::Steps(c) => c.is_valid(q),
+            Planning::Batch(c) => c.is_valid(q),
         }
     }
 }
@@ -109,6 +115,7 @@ impl MotionValidator for Planning<'_> {
         match self {
             Planning::Clearance(c) => c.check_motion(a, b),
             Planning::Steps(c) => c.check_motion(a, b),
+            Planning::Batch(c) => c.check_motion(a, b),
         }
     }
 }
@@ -241,6 +248,7 @@ fn bench_file(
                 Planning::Clearance(Box::new(ClearanceChecker::from_checker(&checker)))
             }
             CheckerKind::Steps => Planning::Steps(Bisecting { checker: &checker }),
+            CheckerKind::Batch => Planning::Batch(Box::new(BatchChecker::from_checker(&checker)?)),
         };
         // The independent re-check: no padding, a tenth of the resolution.
         let fine = ArmChecker::new(
@@ -292,6 +300,7 @@ fn bench_file(
                 match &planning {
                     Planning::Clearance(c) => c.states_checked(),
                     Planning::Steps(_) => (0, 0),
+                    Planning::Batch(c) => c.states_checked(),
                 },
                 sol.stats.iterations,
                 sol.path.len(),

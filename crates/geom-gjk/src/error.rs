@@ -71,6 +71,10 @@ pub enum Error {
     /// parry has no algorithm for this pair of shapes.
     #[error("unsupported shape pair in parry: {0}")]
     Unsupported(String),
+    /// The kinematics cannot be compiled for the batched check (no kinematic tree, or
+    /// one that does not match the model).
+    #[error("batched check: {0}")]
+    NoKinematicTree(&'static str),
 }
 
 /// `Result` with the geom-gjk [`Error`] as default error type.

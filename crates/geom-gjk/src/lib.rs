@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+pub mod batch;
 pub mod checker;
 pub mod clearance;
 pub mod collider;
@@ -10,6 +11,7 @@ pub mod rules;
 pub mod testbed;
 pub mod world;
 
+pub use batch::BatchChecker;
 pub use checker::{
     ArmChecker, CheckerOptions, CollisionPair, DEFAULT_RESOLUTION, EnvSource, PartSource,
 };

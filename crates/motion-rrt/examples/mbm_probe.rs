@@ -78,7 +78,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let start = q(&p["start"]);
     let goal = q(&p["goals"][0]);
     let id = w.add_robot("panda", robot, Pose::identity(), &start)?;
-    let checker = w.checker(id)?;
+    let checker = geom_gjk::ArmChecker::new(
+        &w,
+        id,
+        geom_gjk::CheckerOptions::default()
+            .with_resolution(0.005)
+            .with_padding(0.0025),
+    )?;
     println!("reach {:?}", checker.joint_reach());
     println!("steps start->goal {}", checker.motion_steps(&start, &goal));
     let t0 = Instant::now();
@@ -112,6 +118,105 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "check_motion {:?} in {:.1} us",
         r,
         t0.elapsed().as_secs_f64() * 1e6
+    );
+    let clear = geom_gjk::ClearanceChecker::from_checker(&checker);
+    let reps = 200;
+    let t0 = Instant::now();
+    let mut ok = 0;
+    for _ in 0..reps {
+        ok += usize::from(clear.check_motion(&start, &goal).is_valid());
+    }
+    let (b, e) = clear.states_checked();
+    println!(
+        "clearance check_motion {ok}/{reps} valid, {:.1} us each, {:.0} states each ({:.1} exact), {:.3} us/state",
+        t0.elapsed().as_secs_f64() * 1e6 / reps as f64,
+        b as f64 / reps as f64,
+        e as f64 / reps as f64,
+        t0.elapsed().as_secs_f64() * 1e6 / b as f64
+    );
+    let t0 = Instant::now();
+    let mut m = 0;
+    for i in 0..k {
+        let t = i as f64 / k as f64;
+        for j in 0..7 {
+            x[j] = start[j] + t * (goal[j] - start[j]);
+        }
+        m += usize::from(clear.is_valid(&x));
+    }
+    println!(
+        "clearance is_valid along segment {:.3} us ({m}/{k} valid)",
+        t0.elapsed().as_secs_f64() * 1e6 / k as f64
+    );
+    let batch = geom_gjk::BatchChecker::from_checker(&checker)?;
+    if let Ok(mode) = std::env::var("PROBE") {
+        let n = 20000;
+        let t0 = Instant::now();
+        let mut ok = 0;
+        for _ in 0..n {
+            ok += usize::from(match mode.as_str() {
+                "valid" => batch.is_valid(&start),
+                _ => batch.check_motion(&start, &goal).is_valid(),
+            });
+        }
+        println!(
+            "{mode}: {:.3} us ({ok}/{n}), {:?} states",
+            t0.elapsed().as_secs_f64() * 1e6 / n as f64,
+            batch.states_checked()
+        );
+        return Ok(());
+    }
+    println!("{batch:?}");
+    let t0 = Instant::now();
+    let mut ok = 0;
+    for _ in 0..reps {
+        ok += usize::from(batch.check_motion(&start, &goal).is_valid());
+    }
+    let (b, e) = batch.states_checked();
+    println!(
+        "batch check_motion {ok}/{reps} valid, {:.1} us each, {:.0} states each ({:.1} exact), {:.3} us/state",
+        t0.elapsed().as_secs_f64() * 1e6 / reps as f64,
+        b as f64 / reps as f64,
+        e as f64 / reps as f64,
+        t0.elapsed().as_secs_f64() * 1e6 / b as f64
+    );
+    let t0 = Instant::now();
+    let mut ok = 0;
+    for _ in 0..20000 {
+        ok += usize::from(batch.is_valid(&start));
+    }
+    println!(
+        "batch is_valid(start) {:.3} us ({ok})",
+        t0.elapsed().as_secs_f64() * 1e6 / 20000.0
+    );
+    // agreement with the exact checker on random states
+    let lim = checker.robot().kinematics().joint_limits().to_vec();
+    let mut seed = 12345u64;
+    let mut rnd = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (mut agree, mut n, mut valid) = (0, 0, 0);
+    let t0 = Instant::now();
+    let mut tb = 0.0;
+    for _ in 0..5000 {
+        let q: Vec<f64> = lim
+            .iter()
+            .map(|l| l.lower + rnd() * (l.upper - l.lower))
+            .collect();
+        let a = checker.is_valid(&q);
+        let t1 = Instant::now();
+        let bb = batch.is_valid(&q);
+        tb += t1.elapsed().as_secs_f64();
+        agree += usize::from(a == bb);
+        valid += usize::from(a);
+        n += 1;
+    }
+    println!(
+        "random states: {agree}/{n} agree ({valid} valid), batch is_valid {:.3} us, total {:.1} ms",
+        tb * 1e6 / n as f64,
+        t0.elapsed().as_secs_f64() * 1e3
     );
     Ok(())
 }

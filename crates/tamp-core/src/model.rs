@@ -144,7 +144,7 @@ impl KinematicTree {
                     });
                 }
                 let n = axis.norm();
-                if !((n - 1.0).abs() < 1e-9) {
+                if n.is_nan() || (n - 1.0).abs() >= 1e-9 {
                     return Err(crate::Error::OutOfRange {
                         what: format!("norm of link {i}'s joint axis"),
                         value: n,

@@ -1,0 +1,1544 @@
+//! A batched, vectorised clearance checker: eight configurations at a time in f32
+//! lanes, with forward kinematics compiled from the arm's [`KinematicTree`].
+//!
+//! A [`BatchChecker`] is built from an [`ArmChecker`] (the same snapshot: parts,
+//! environment, self pairs, padding, resolution) whose kinematics provide a
+//! [`tamp_core::Kinematics::kinematic_tree`]. Like the [`crate::ClearanceChecker`] it
+//! certifies segments by distance **lower bounds** (conservative advancement), but it
+//! computes them for [`LANES`] configurations at once, each lane a configuration,
+//! every operation an eight-wide f32 vector operation (AVX2 where the CPU has it):
+//!
+//! - **Forward kinematics** per lane, link by link: `R = R_parent (r0 + sin q B1 +
+//!   (1 - cos q) B2)` with a vectorised `sin`/`cos`;
+//! - **The arm** is spheres and boxes: spheres and capsules are covered by spheres on
+//!   their axis at most 0.3 radius apart (at most 1.2 % larger), cylinders by slabs,
+//!   boxes stay boxes. Each covering sphere also has an *inner* radius (the largest
+//!   ball about its centre inside the primitive), which gives **upper** bounds of
+//!   distance as well;
+//! - **The environment** is exact: signed distances from a point to a sphere, box,
+//!   capsule or cylinder in closed form (a convex hull: its bounding sphere, lower
+//!   bounds only). An arm box against a sphere is exact; against a box, capsule or
+//!   cylinder it is the separating-axis lower bound over the six face normals (the
+//!   capsule or cylinder in its bounding box);
+//! - **Culling:** a link's sphere first, then each primitive's, then the primitive's
+//!   spheres, each level skipped when every lane is already beyond what the piece of
+//!   segment needs (half its travel).
+//!
+//! f32 rounding is covered by [`BATCH_EPSILON`]: every lower bound is lowered and every
+//! upper bound raised by it. A state is valid when every lower bound exceeds the
+//! padding; it is invalid when an upper bound is below the padding (the exact model
+//! then also has a distance below it); in between the [`ArmChecker`] decides exactly.
+//! Both checkers therefore accept exactly the same states.
+//!
+//! **Segments** are certified as in the [`crate::ClearanceChecker`] (per link and per
+//! link pair: the bounds at the two ends of a piece must add up to more than the most
+//! its points can move over the piece), but sampled as a rake: the first batch puts
+//! eight states evenly on the segment, and a piece that is not certified gets as many
+//! evenly spaced states as its end bounds suggest (up to seven), gathered with the
+//! other pieces of its level into batches of eight.
+
+use crate::checker::{ArmChecker, group_pairs};
+use crate::collider::{FAST_PATH_EPSILON, spaced_cover};
+use crate::{Error, Result};
+use std::cell::RefCell;
+use std::sync::Arc;
+use tamp_core::{Kinematics, MotionCheck, MotionValidator, Pose, Shape, StateValidator, TreeJoint};
+
+/// Configurations evaluated at once.
+pub const LANES: usize = 8;
+
+/// Margin covering the f32 rounding of the batched forward kinematics and distances
+/// (m): lower bounds are lowered, upper bounds raised by it.
+pub const BATCH_EPSILON: f64 = 5e-5;
+
+type V = [f32; LANES];
+
+/// A lane vector from a function of the lane (a plain loop: no closure calls survive
+/// inlining, unlike `std::array::from_fn`).
+#[inline(always)]
+fn lanes(f: impl Fn(usize) -> f32) -> V {
+    let mut o = [0f32; LANES];
+    for (i, x) in o.iter_mut().enumerate() {
+        *x = f(i);
+    }
+    o
+}
+/// Three values from a function of the index.
+#[inline(always)]
+fn arr3<T>(f: impl Fn(usize) -> T) -> [T; 3] {
+    [f(0), f(1), f(2)]
+}
+/// Nine values from a function of the index.
+#[inline(always)]
+fn arr9<T>(f: impl Fn(usize) -> T) -> [T; 9] {
+    [f(0), f(1), f(2), f(3), f(4), f(5), f(6), f(7), f(8)]
+}
+#[inline(always)]
+fn splat(x: f32) -> V {
+    [x; LANES]
+}
+#[inline(always)]
+fn add(a: V, b: V) -> V {
+    lanes(|i| a[i] + b[i])
+}
+#[inline(always)]
+fn sub(a: V, b: V) -> V {
+    lanes(|i| a[i] - b[i])
+}
+#[inline(always)]
+fn mul(a: V, b: V) -> V {
+    lanes(|i| a[i] * b[i])
+}
+/// `a * b + c`.
+#[inline(always)]
+fn mad(a: V, b: V, c: V) -> V {
+    lanes(|i| a[i] * b[i] + c[i])
+}
+#[inline(always)]
+fn muls(a: V, s: f32) -> V {
+    lanes(|i| a[i] * s)
+}
+#[inline(always)]
+fn vmin(a: V, b: V) -> V {
+    lanes(|i| if a[i] < b[i] { a[i] } else { b[i] })
+}
+#[inline(always)]
+fn vmax(a: V, b: V) -> V {
+    lanes(|i| if a[i] > b[i] { a[i] } else { b[i] })
+}
+#[inline(always)]
+fn vabs(a: V) -> V {
+    lanes(|i| a[i].abs())
+}
+#[inline(always)]
+fn vsqrt(a: V) -> V {
+    lanes(|i| a[i].sqrt())
+}
+/// Whether every lane of `a` is at least `b`.
+#[inline(always)]
+fn all_ge(a: V, b: V) -> bool {
+    let mut ok = true;
+    for i in 0..LANES {
+        ok &= a[i] >= b[i];
+    }
+    ok
+}
+
+type V3 = [V; 3];
+
+#[inline(always)]
+fn sub3(a: &V3, b: &V3) -> V3 {
+    [sub(a[0], b[0]), sub(a[1], b[1]), sub(a[2], b[2])]
+}
+#[inline(always)]
+fn sub3s(a: &V3, b: &[f32; 3]) -> V3 {
+    [
+        sub(a[0], splat(b[0])),
+        sub(a[1], splat(b[1])),
+        sub(a[2], splat(b[2])),
+    ]
+}
+#[inline(always)]
+fn dot3(a: &V3, b: &V3) -> V {
+    mad(a[0], b[0], mad(a[1], b[1], mul(a[2], b[2])))
+}
+#[inline(always)]
+fn dot3s(a: &V3, b: &[f32; 3]) -> V {
+    mad(a[0], splat(b[0]), mad(a[1], splat(b[1]), muls(a[2], b[2])))
+}
+#[inline(always)]
+fn norm3(a: &V3) -> V {
+    vsqrt(dot3(a, a))
+}
+
+/// `sin` and `cos` of every lane (Cody-Waite reduction to `[-pi/4, pi/4]`, Cephes'
+/// minimax polynomials; absolute error about 1e-7 for |x| up to a few thousand).
+#[inline(always)]
+fn sin_cos(x: V) -> (V, V) {
+    const TWO_OVER_PI: f32 = std::f32::consts::FRAC_2_PI;
+    const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23: adding it rounds to an integer
+    const P1: f32 = 1.570_312_5; // pi/2 split into exactly representable parts
+    const P2: f32 = 4.837_512_8e-4;
+    const P3: f32 = 7.549_79e-8;
+    let k = lanes(|i| (x[i] * TWO_OVER_PI + MAGIC) - MAGIC);
+    let r = lanes(|i| ((x[i] - k[i] * P1) - k[i] * P2) - k[i] * P3);
+    let r2 = mul(r, r);
+    let sr = lanes(|i| {
+        let z = r2[i];
+        r[i] + r[i] * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4))
+    });
+    let cr = lanes(|i| {
+        let z = r2[i];
+        1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5))
+    });
+    // the quadrant k mod 4: odd quadrants swap sin and cos; signs from bits 1 of k
+    // and k + 1
+    let kq: [i32; LANES] = {
+        let mut o = [0i32; LANES];
+        for (o, k) in o.iter_mut().zip(k) {
+            *o = k as i32;
+        }
+        o
+    };
+    let s = lanes(|i| {
+        let v = if kq[i] & 1 == 0 { sr[i] } else { cr[i] };
+        if kq[i] & 2 == 0 { v } else { -v }
+    });
+    let c = lanes(|i| {
+        let v = if kq[i] & 1 == 0 { cr[i] } else { sr[i] };
+        if (kq[i] + 1) & 2 == 0 { v } else { -v }
+    });
+    (s, c)
+}
+
+/// A 3x3 matrix per lane, row-major.
+type M3 = [V; 9];
+
+#[inline(always)]
+fn mat_vec(m: &M3, v: &[f32; 3]) -> V3 {
+    [
+        mad(m[0], splat(v[0]), mad(m[1], splat(v[1]), muls(m[2], v[2]))),
+        mad(m[3], splat(v[0]), mad(m[4], splat(v[1]), muls(m[5], v[2]))),
+        mad(m[6], splat(v[0]), mad(m[7], splat(v[1]), muls(m[8], v[2]))),
+    ]
+}
+#[inline(always)]
+fn mat_mat(a: &M3, b: &M3) -> M3 {
+    arr9(|k| {
+        let (i, j) = (k / 3, k % 3);
+        mad(
+            a[3 * i],
+            b[j],
+            mad(a[3 * i + 1], b[3 + j], mul(a[3 * i + 2], b[6 + j])),
+        )
+    })
+}
+#[inline(always)]
+fn mat_mat_s(a: &M3, b: &[f32; 9]) -> M3 {
+    arr9(|k| {
+        let (i, j) = (k / 3, k % 3);
+        mad(
+            a[3 * i],
+            splat(b[j]),
+            mad(a[3 * i + 1], splat(b[3 + j]), muls(a[3 * i + 2], b[6 + j])),
+        )
+    })
+}
+
+fn f32x9(m: &nalgebra::Matrix3<f64>) -> [f32; 9] {
+    arr9(|k| m[(k / 3, k % 3)] as f32)
+}
+fn f32x3(v: &nalgebra::Vector3<f64>) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+/// One compiled link of the kinematic tree.
+#[derive(Debug, Clone)]
+struct FkLink {
+    parent: usize,
+    /// Joint-frame rotation (row-major) and the Rodrigues terms `r0 [a]x`, `r0 [a]x^2`.
+    r0: [f32; 9],
+    b1: [f32; 9],
+    b2: [f32; 9],
+    t0: [f32; 3],
+    /// `r0 a`: the prismatic direction in the parent frame.
+    dir: [f32; 3],
+    joint: Joint,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Joint {
+    Fixed,
+    Revolute(usize),
+    Prismatic(usize),
+}
+
+/// A box of the arm (link frame): axes as the columns of `rot` (row-major), centre,
+/// half extents.
+#[derive(Debug, Clone)]
+struct ArmBox {
+    rot: [f32; 9],
+    c: [f32; 3],
+    h: [f32; 3],
+}
+
+/// One primitive of the arm: its spheres or its box, and a sphere around it.
+#[derive(Debug, Clone)]
+struct Part {
+    center: [f32; 3],
+    radius: f32,
+    s0: usize,
+    s1: usize,
+    boxed: Option<usize>,
+    /// Spheres, capsules and cylinders: the core segment (link frame) and radius, and
+    /// whether the primitive is exactly that capsule (a cylinder is inside it).
+    seg: Option<([f32; 3], [f32; 3], f32, bool)>,
+}
+
+/// One link's primitives with a sphere around them.
+#[derive(Debug, Clone)]
+struct Link {
+    link: usize,
+    center: [f32; 3],
+    radius: f32,
+    p0: usize,
+    p1: usize,
+    moving: bool,
+}
+
+/// An environment item, exact where it can be.
+#[derive(Debug, Clone, Copy)]
+enum Env {
+    /// `exact: false` for a hull's bounding sphere (lower bounds only).
+    Sphere { c: [f32; 3], r: f32, exact: bool },
+    /// Box: centre, rotation (row-major, columns = box axes), half extents.
+    Box {
+        c: [f32; 3],
+        rot: [f32; 9],
+        h: [f32; 3],
+    },
+    Capsule {
+        a: [f32; 3],
+        d: [f32; 3],
+        inv_len2: f32,
+        r: f32,
+        obb: Obb,
+    },
+    Cylinder {
+        c: [f32; 3],
+        axis: [f32; 3],
+        r: f32,
+        h: f32,
+        obb: Obb,
+    },
+}
+
+/// An oriented bounding box (centre, row-major rotation, half extents).
+#[derive(Debug, Clone, Copy)]
+struct Obb {
+    c: [f32; 3],
+    rot: [f32; 9],
+    h: [f32; 3],
+}
+
+impl Env {
+    fn new(shape: &Shape, pose: &Pose) -> Env {
+        let c = pose.translation.vector;
+        let rot = pose.rotation.to_rotation_matrix().into_inner();
+        let z = rot.column(2).into_owned();
+        let obb = |h: [f64; 3]| Obb {
+            c: f32x3(&c),
+            rot: f32x9(&rot),
+            h: h.map(|x| x as f32),
+        };
+        match shape {
+            Shape::Sphere { radius } => Env::Sphere {
+                c: f32x3(&c),
+                r: *radius as f32,
+                exact: true,
+            },
+            Shape::Box { half_extents: h } => Env::Box {
+                c: f32x3(&c),
+                rot: f32x9(&rot),
+                h: f32x3(h),
+            },
+            Shape::Capsule {
+                half_length,
+                radius,
+            } => {
+                let a = c - z * *half_length;
+                let d = z * (2.0 * half_length);
+                Env::Capsule {
+                    a: f32x3(&a),
+                    d: f32x3(&d),
+                    inv_len2: if *half_length > 0.0 {
+                        (1.0 / d.norm_squared()) as f32
+                    } else {
+                        0.0
+                    },
+                    r: *radius as f32,
+                    obb: obb([*radius, *radius, half_length + radius]),
+                }
+            }
+            Shape::Cylinder {
+                half_length,
+                radius,
+            } => Env::Cylinder {
+                c: f32x3(&c),
+                axis: f32x3(&z),
+                r: *radius as f32,
+                h: *half_length as f32,
+                obb: obb([*radius, *radius, *half_length]),
+            },
+            Shape::Convex { .. } => Env::Sphere {
+                c: f32x3(&c),
+                r: shape.bounding_radius() as f32,
+                exact: false,
+            },
+        }
+    }
+
+    /// Signed distance from `p` to the item (a lower bound; exact unless a hull).
+    #[inline(always)]
+    fn dist(&self, p: &V3) -> V {
+        match self {
+            Env::Sphere { c, r, .. } => sub(norm3(&sub3s(p, c)), splat(*r)),
+            Env::Box { c, rot, h } => point_box(p, c, rot, h),
+            Env::Capsule {
+                a, d, inv_len2, r, ..
+            } => {
+                let w = sub3s(p, a);
+                let t = muls(dot3s(&w, d), *inv_len2);
+                let t = vmin(vmax(t, splat(0.0)), splat(1.0));
+                let e = [
+                    sub(w[0], muls(t, d[0])),
+                    sub(w[1], muls(t, d[1])),
+                    sub(w[2], muls(t, d[2])),
+                ];
+                sub(norm3(&e), splat(*r))
+            }
+            Env::Cylinder { c, axis, r, h, .. } => {
+                let w = sub3s(p, c);
+                let z = dot3s(&w, axis);
+                let rho = vsqrt(vmax(sub(dot3(&w, &w), mul(z, z)), splat(0.0)));
+                let dr = sub(rho, splat(*r));
+                let dz = sub(vabs(z), splat(*h));
+                let (or, oz) = (vmax(dr, splat(0.0)), vmax(dz, splat(0.0)));
+                add(
+                    vsqrt(mad(or, or, mul(oz, oz))),
+                    vmin(vmax(dr, dz), splat(0.0)),
+                )
+            }
+        }
+    }
+
+    /// Whether [`Env::dist`] is exact (it then also gives upper bounds).
+    #[inline(always)]
+    fn exact(&self) -> bool {
+        !matches!(self, Env::Sphere { exact: false, .. })
+    }
+}
+
+/// Signed distance from `p` to the box (centre `c`, rotation `rot`, half extents `h`).
+#[inline(always)]
+fn point_box(p: &V3, c: &[f32; 3], rot: &[f32; 9], h: &[f32; 3]) -> V {
+    let w = sub3s(p, c);
+    // local coordinates: rot^T w (columns of rot are the axes)
+    let l: V3 = arr3(|k| {
+        mad(
+            w[0],
+            splat(rot[k]),
+            mad(w[1], splat(rot[3 + k]), muls(w[2], rot[6 + k])),
+        )
+    });
+    box_sd(&l, h)
+}
+
+/// Signed distance from the local point `l` to the box `[-h, h]`.
+#[inline(always)]
+fn box_sd(l: &V3, h: &[f32; 3]) -> V {
+    let q: V3 = arr3(|k| sub(vabs(l[k]), splat(h[k])));
+    let o: V3 = arr3(|k| vmax(q[k], splat(0.0)));
+    let inside = vmin(vmax(q[0], vmax(q[1], q[2])), splat(0.0));
+    add(norm3(&o), inside)
+}
+
+/// A box of the arm placed in every lane: centre, axes (row-major per lane), halves.
+struct PlacedBox {
+    c: V3,
+    rot: M3,
+    h: [f32; 3],
+}
+
+/// Signed distance from `p` to a placed arm box.
+#[inline(always)]
+fn point_placed_box(p: &V3, b: &PlacedBox) -> V {
+    let w = sub3(p, &b.c);
+    let l: V3 = arr3(|k| {
+        mad(
+            w[0],
+            b.rot[k],
+            mad(w[1], b.rot[3 + k], mul(w[2], b.rot[6 + k])),
+        )
+    });
+    box_sd(&l, &b.h)
+}
+
+/// Separating-axis lower bound of the distance between a placed arm box `a` and the
+/// box with centre `c`, axes `axes[j]` (per lane) and half extents `hb`: the largest
+/// gap along the six face normals.
+#[inline(always)]
+fn sat6(a: &PlacedBox, c: &V3, axes: &[V3; 3], hb: &[f32; 3]) -> V {
+    let d = sub3(c, &a.c);
+    let ax: [V3; 3] = arr3(|i| [a.rot[i], a.rot[3 + i], a.rot[6 + i]]);
+    // r[i][j] = |a_i . b_j|
+    let r: [[V; 3]; 3] = arr3(|i| arr3(|j| vabs(dot3(&ax[i], &axes[j]))));
+    let mut best = splat(f32::NEG_INFINITY);
+    for i in 0..3 {
+        let proj = vabs(dot3(&d, &ax[i]));
+        let rb = mad(
+            r[i][0],
+            splat(hb[0]),
+            mad(r[i][1], splat(hb[1]), muls(r[i][2], hb[2])),
+        );
+        best = vmax(best, sub(sub(proj, splat(a.h[i])), rb));
+    }
+    for j in 0..3 {
+        let proj = vabs(dot3(&d, &axes[j]));
+        let ra = mad(
+            r[0][j],
+            splat(a.h[0]),
+            mad(r[1][j], splat(a.h[1]), muls(r[2][j], a.h[2])),
+        );
+        best = vmax(best, sub(sub(proj, splat(hb[j])), ra));
+    }
+    best
+}
+
+/// Distance between the segments `p1`-`q1` and `p2`-`q2` (closest points as in
+/// Ericson, "Real-Time Collision Detection" 5.1.9, without branches).
+#[inline(always)]
+fn segment_segment(p1: &V3, q1: &V3, p2: &V3, q2: &V3) -> V {
+    let d1 = sub3(q1, p1);
+    let d2 = sub3(q2, p2);
+    let r = sub3(p1, p2);
+    let a = dot3(&d1, &d1);
+    let e = dot3(&d2, &d2);
+    let f = dot3(&d2, &r);
+    let c = dot3(&d1, &r);
+    let b = dot3(&d1, &d2);
+    let denom = sub(mul(a, e), mul(b, b));
+    let s1 = lanes(|i| {
+        let x = (b[i] * f[i] - c[i] * e[i]) / denom[i];
+        if denom[i] > 1e-12 {
+            x.clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    });
+    let t1 = lanes(|i| {
+        let x = (b[i] * s1[i] + f[i]) / e[i];
+        if e[i] > 1e-12 { x } else { 0.0 }
+    });
+    let t = lanes(|i| t1[i].clamp(0.0, 1.0));
+    let s2 = lanes(|i| {
+        let x = ((b[i] * t[i] - c[i]) / a[i]).clamp(0.0, 1.0);
+        if t[i] != t1[i] && a[i] > 1e-12 {
+            x
+        } else {
+            s1[i]
+        }
+    });
+    let w = arr3(|k| sub(mad(d1[k], s2, r[k]), mul(d2[k], t)));
+    norm3(&w)
+}
+
+/// Lower bound of the distance between a placed arm box and an environment item, and
+/// an upper bound where there is one (`+inf` otherwise).
+#[inline(always)]
+fn box_env(b: &PlacedBox, e: &Env) -> (V, V) {
+    let inf = splat(f32::INFINITY);
+    match e {
+        Env::Sphere { c, r, exact } => {
+            let p = [splat(c[0]), splat(c[1]), splat(c[2])];
+            let d = sub(point_placed_box(&p, b), splat(*r));
+            (d, if *exact { d } else { inf })
+        }
+        Env::Box { c, rot, h } => (sat6(b, &v3s(c), &axes_of(rot), h), inf),
+        Env::Capsule { obb, .. } | Env::Cylinder { obb, .. } => {
+            (sat6(b, &v3s(&obb.c), &axes_of(&obb.rot), &obb.h), inf)
+        }
+    }
+}
+
+#[inline(always)]
+fn v3s(c: &[f32; 3]) -> V3 {
+    [splat(c[0]), splat(c[1]), splat(c[2])]
+}
+#[inline(always)]
+fn axes_of(rot: &[f32; 9]) -> [V3; 3] {
+    arr3(|j| [splat(rot[j]), splat(rot[3 + j]), splat(rot[6 + j])])
+}
+
+/// Covering spheres `(centre, outer radius, inner radius)` of an arm primitive in its
+/// own frame (`None` for a box, which is kept whole).
+fn arm_cover(shape: &Shape) -> Option<Vec<(nalgebra::Vector3<f64>, f64, f64)>> {
+    use nalgebra::Vector3;
+    match shape {
+        Shape::Sphere { radius } => Some(vec![(Vector3::zeros(), *radius, *radius)]),
+        Shape::Capsule {
+            half_length,
+            radius,
+        } => {
+            let z = Vector3::z() * *half_length;
+            Some(
+                spaced_cover(-z, z, *radius, 0.3, usize::MAX - 1)
+                    .into_iter()
+                    .map(|(c, r)| (c, r, *radius))
+                    .collect(),
+            )
+        }
+        Shape::Cylinder {
+            half_length: l,
+            radius: r,
+        } => {
+            // slabs of thickness s at most 0.3 r, a sphere at each slab's centre
+            let n = ((2.0 * l / (0.3 * r)).ceil() as usize).max(1);
+            let s = 2.0 * l / n as f64;
+            let rr = (r * r + 0.25 * s * s).sqrt();
+            Some(
+                (0..n)
+                    .map(|i| {
+                        let z = -l + (i as f64 + 0.5) * s;
+                        (Vector3::new(0.0, 0.0, z), rr, r.min(l - z.abs()))
+                    })
+                    .collect(),
+            )
+        }
+        Shape::Box { .. } => None,
+        // the origin need not be inside a hull: no inner ball
+        Shape::Convex { .. } => Some(vec![(
+            Vector3::zeros(),
+            shape.bounding_radius(),
+            f64::NEG_INFINITY,
+        )]),
+    }
+}
+
+/// Per-thread working memory.
+#[derive(Default)]
+struct Scratch {
+    /// Joint values per joint, lanes.
+    q: Vec<V>,
+    rot: Vec<M3>,
+    pos: Vec<V3>,
+    /// Per link: its cover centre, placed this batch.
+    lc: Vec<V3>,
+    /// Sphere centres (base frame), placed lazily per part.
+    sc: Vec<V3>,
+    placed: Vec<u64>,
+    /// Arm boxes placed lazily.
+    boxes: Vec<PlacedBoxStore>,
+    box_gen: Vec<u64>,
+    generation: u64,
+    /// Per bound: the cap (what the pieces need) and the lower bounds found.
+    caps: Vec<f32>,
+    lo: Vec<V>,
+    up: V,
+    /// Per evaluated state: its `t` and bounds (`num_bounds` each, f64).
+    arena: Vec<f64>,
+    ts: Vec<f64>,
+    /// Per evaluated state: cleared only by the exact check with no padding (its
+    /// pieces are then checked step by step).
+    stepped: Vec<bool>,
+    /// Pieces `(state index at t0, state index at t1, mask)` of the current and next
+    /// level; a mask (an offset into `masks`) holds the bounds the piece has yet to
+    /// certify.
+    level: Vec<(usize, usize, usize)>,
+    next: Vec<(usize, usize, usize)>,
+    masks: Vec<u64>,
+    /// The bounds the current batch computes (a bit set).
+    active: Vec<u64>,
+    /// States waiting for a batch: `(t, piece width, mask)`.
+    pending: Vec<(f64, f64, usize)>,
+    travel: Vec<f64>,
+    qf: Vec<f64>,
+}
+
+#[derive(Clone, Copy)]
+struct PlacedBoxStore {
+    c: V3,
+    rot: M3,
+}
+
+thread_local! {
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
+}
+
+fn with_scratch<R>(f: impl FnOnce(&mut Scratch) -> R) -> R {
+    SCRATCH.with(|s| match s.try_borrow_mut() {
+        Ok(mut g) => f(&mut g),
+        Err(_) => f(&mut Scratch::default()),
+    })
+}
+
+/// The most clearance a bound is computed to (m): what lies farther from a link is
+/// culled by the link's sphere. Pieces longer than twice this need splitting anyway
+/// unless the bounds are larger.
+const MAX_CAP: f64 = 0.05;
+
+/// Shortest piece of a segment (fraction of it) the certification splits down to.
+const MIN_PIECE: f64 = 1.0 / (1u64 << 40) as f64;
+
+/// The arm check of an [`ArmChecker`]'s snapshot, eight configurations at a time (see
+/// the module docs). A [`StateValidator`] and a [`MotionValidator`], `Send + Sync`.
+///
+/// ```
+/// use geom_gjk::{BatchChecker, CheckerOptions, CollisionWorld, RobotCollider};
+/// use kin_urdf::RobotModel;
+/// use nalgebra::Isometry3;
+/// use std::sync::Arc;
+/// use tamp_core::{MotionValidator, Shape, StateValidator};
+///
+/// // A two-link planar arm (links along x, 1 m each), a capsule on each link.
+/// let urdf = r#"<robot name="arm">
+///   <link name="base"/>
+///   <link name="l1"><collision><origin xyz="0.5 0 0" rpy="0 1.5707963 0"/>
+///     <geometry><capsule radius="0.05" length="0.8"/></geometry></collision></link>
+///   <link name="l2"><collision><origin xyz="0.5 0 0" rpy="0 1.5707963 0"/>
+///     <geometry><capsule radius="0.05" length="0.8"/></geometry></collision></link>
+///   <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+///     <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+///   <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+///     <origin xyz="1 0 0"/><axis xyz="0 0 1"/>
+///     <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+/// </robot>"#;
+/// let model = RobotModel::from_urdf_str(urdf).unwrap();
+/// let geometry = model.geometry();
+/// let robot = Arc::new(RobotCollider::from_kinematics(model, &geometry).unwrap());
+/// let mut world = CollisionWorld::new();
+/// let post = Shape::Cylinder { half_length: 0.5, radius: 0.1 };
+/// world.add_static("post", &post, Isometry3::translation(1.5, 0.0, 0.0)).unwrap();
+/// let id = world.add_robot("arm", robot, Isometry3::identity(), &[1.5, 0.0]).unwrap();
+///
+/// let checker = BatchChecker::new(&world, id, CheckerOptions::default()).unwrap();
+/// assert!(!checker.is_valid(&[0.0, 0.0]));
+/// assert!(checker.is_valid(&[1.5, 0.0]));
+/// // the straight motion sweeps the arm through the post; the short one does not
+/// assert!(!checker.check_motion(&[1.5, 0.0], &[-1.5, 0.0]).is_valid());
+/// assert!(checker.check_motion(&[1.5, 0.0], &[2.5, 0.0]).is_valid());
+/// ```
+#[derive(Clone)]
+pub struct BatchChecker {
+    dof: usize,
+    fk: Vec<FkLink>,
+    links: Vec<Link>,
+    parts: Vec<Part>,
+    /// Covering spheres (link frame): centre, outer and inner radius.
+    sphere_c: Vec<[f32; 3]>,
+    sphere_r: Vec<f32>,
+    sphere_in: Vec<f32>,
+    boxes: Vec<ArmBox>,
+    /// Per part: its link (index into `links`).
+    part_link: Vec<usize>,
+    env: Vec<Env>,
+    /// Self pairs grouped by link pair: `(link a, link b, start, end)` into
+    /// `self_pairs` (part indices).
+    link_pairs: Vec<(u32, u32, u32, u32)>,
+    self_pairs: Vec<(u32, u32)>,
+    /// Per bound (one per link against the environment, then one per link pair), per
+    /// joint: how far a unit motion of the joint can move the bound's points.
+    coef: Vec<f64>,
+    blocked: bool,
+    padding: f64,
+    exact: ArmChecker,
+    counts: Arc<Counts>,
+}
+
+/// How many states have been bounded and how many went to the exact check.
+#[derive(Debug, Default)]
+struct Counts {
+    bounded: std::sync::atomic::AtomicU64,
+    exact: std::sync::atomic::AtomicU64,
+}
+
+impl std::fmt::Debug for BatchChecker {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BatchChecker")
+            .field("spheres", &self.sphere_r.len())
+            .field("boxes", &self.boxes.len())
+            .field("env", &self.env.len())
+            .field("self_pairs", &self.self_pairs.len())
+            .field("padding", &self.padding)
+            .finish()
+    }
+}
+
+impl BatchChecker {
+    /// A snapshot of `world` around `robot` (see [`ArmChecker::new`]).
+    pub fn new(
+        world: &crate::CollisionWorld,
+        robot: crate::RobotId,
+        options: crate::CheckerOptions,
+    ) -> Result<Self> {
+        Self::from_checker(&ArmChecker::new(world, robot, options)?)
+    }
+
+    /// The same snapshot, padding and resolution as `checker`. Fails with
+    /// [`Error::NoKinematicTree`] when its kinematics have no
+    /// [`tamp_core::Kinematics::kinematic_tree`].
+    pub fn from_checker(checker: &ArmChecker) -> Result<Self> {
+        let model = checker.robot();
+        let kin: &Arc<dyn Kinematics> = model.kinematics();
+        let dof = kin.dof();
+        let tree = kin.kinematic_tree().ok_or(Error::NoKinematicTree(
+            "the kinematics provide no kinematic_tree",
+        ))?;
+        tree.validate(dof)?;
+        if tree.links.len() != kin.num_links() {
+            return Err(Error::NoKinematicTree(
+                "the kinematic tree has another number of links than the kinematics",
+            ));
+        }
+        let fk = tree
+            .links
+            .iter()
+            .map(|l| {
+                let r0 = l.origin.rotation.to_rotation_matrix().into_inner();
+                let (joint, axis) = match l.joint {
+                    TreeJoint::Fixed => (Joint::Fixed, nalgebra::Vector3::zeros()),
+                    TreeJoint::Revolute { index, axis } => (Joint::Revolute(index), axis),
+                    TreeJoint::Prismatic { index, axis } => (Joint::Prismatic(index), axis),
+                };
+                let k = axis.cross_matrix();
+                FkLink {
+                    parent: l.parent,
+                    r0: f32x9(&r0),
+                    b1: f32x9(&(r0 * k)),
+                    b2: f32x9(&(r0 * k * k)),
+                    t0: f32x3(&l.origin.translation.vector),
+                    dir: f32x3(&(r0 * axis)),
+                    joint,
+                }
+            })
+            .collect();
+        let parts_view = checker.parts_view();
+        let mut by_link: Vec<usize> = parts_view.iter().map(|p| p.0).collect();
+        by_link.sort_unstable();
+        by_link.dedup();
+        let (mut sphere_c, mut sphere_r, mut sphere_in) = (Vec::new(), Vec::new(), Vec::new());
+        let mut boxes = Vec::new();
+        let mut parts = Vec::new();
+        let mut part_of = vec![0usize; parts_view.len()];
+        let mut part_link = Vec::new();
+        let mut links = Vec::new();
+        // per link: the largest distance of a point of it from its origin (for the
+        // travel coefficients)
+        let mut extent = Vec::new();
+        for &l in &by_link {
+            let p0 = parts.len();
+            let mut moving = false;
+            // points bounding the link: (centre, radius) in the link frame
+            let mut balls: Vec<(nalgebra::Vector3<f64>, f64)> = Vec::new();
+            for (i, (link, origin, shape, m)) in parts_view.iter().enumerate() {
+                if *link != l {
+                    continue;
+                }
+                moving |= *m;
+                part_of[i] = parts.len();
+                let s0 = sphere_c.len();
+                let (center, radius, boxed) = match arm_cover(shape) {
+                    Some(cover) => {
+                        for (c, r, ri) in cover {
+                            let c = (origin * nalgebra::Point3::from(c)).coords;
+                            sphere_c.push(f32x3(&c));
+                            sphere_r.push(r as f32);
+                            sphere_in.push(ri as f32);
+                            balls.push((c, r));
+                        }
+                        let center = origin.translation.vector;
+                        let radius = balls[balls.len() - (sphere_c.len() - s0)..]
+                            .iter()
+                            .map(|(c, r)| (c - center).norm() + r)
+                            .fold(0.0, f64::max);
+                        (center, radius, None)
+                    }
+                    None => {
+                        let Shape::Box { half_extents: h } = shape else {
+                            unreachable!("arm_cover covers every shape but boxes")
+                        };
+                        boxes.push(ArmBox {
+                            rot: f32x9(&origin.rotation.to_rotation_matrix().into_inner()),
+                            c: f32x3(&origin.translation.vector),
+                            h: f32x3(h),
+                        });
+                        let center = origin.translation.vector;
+                        balls.push((center, h.norm()));
+                        (center, h.norm(), Some(boxes.len() - 1))
+                    }
+                };
+                let end = |z: f64| f32x3(&(origin * nalgebra::Point3::new(0.0, 0.0, z)).coords);
+                let seg = match shape {
+                    Shape::Sphere { radius } => Some((end(0.0), end(0.0), *radius as f32, true)),
+                    Shape::Capsule {
+                        half_length: h,
+                        radius,
+                    } => Some((end(-h), end(*h), *radius as f32, true)),
+                    Shape::Cylinder {
+                        half_length: h,
+                        radius,
+                    } => Some((end(-h), end(*h), *radius as f32, false)),
+                    _ => None,
+                };
+                parts.push(Part {
+                    center: f32x3(&center),
+                    // rounding of the f32 centre and radius covered by the margin
+                    radius: radius as f32,
+                    s0,
+                    s1: sphere_c.len(),
+                    boxed,
+                    seg,
+                });
+                part_link.push(links.len());
+            }
+            let (mut lo, mut hi) = (
+                nalgebra::Vector3::repeat(f64::INFINITY),
+                -nalgebra::Vector3::repeat(f64::INFINITY),
+            );
+            for (c, _) in &balls {
+                lo = lo.inf(c);
+                hi = hi.sup(c);
+            }
+            let center = (lo + hi) / 2.0;
+            let radius = balls
+                .iter()
+                .map(|(c, r)| (c - center).norm() + r)
+                .fold(0.0, f64::max);
+            extent.push(balls.iter().map(|(c, r)| c.norm() + r).fold(0.0, f64::max));
+            links.push(Link {
+                link: l,
+                center: f32x3(&center),
+                radius: radius as f32,
+                p0,
+                p1: parts.len(),
+                moving,
+            });
+        }
+        let env = checker
+            .env_view()
+            .into_iter()
+            .map(|(shape, pose)| Env::new(shape, &pose))
+            .collect();
+        // self pairs in part order (checker part index -> our part index)
+        let pairs: Vec<(u32, u32)> = checker
+            .self_pairs_view()
+            .iter()
+            .map(|&(i, k)| (part_of[i as usize] as u32, part_of[k as usize] as u32))
+            .collect();
+        let (self_pairs, link_pairs) = group_pairs(&pairs, |p| part_link[p as usize] as u32);
+        let link_coef = |li: usize, j: usize| -> f64 {
+            match model.chain_distance(j, links[li].link) {
+                None => 0.0,
+                Some(_) if model.is_prismatic(j) => 1.0,
+                Some(d) => d + extent[li],
+            }
+        };
+        let mut coef = Vec::with_capacity((links.len() + link_pairs.len()) * dof);
+        for li in 0..links.len() {
+            coef.extend((0..dof).map(|j| link_coef(li, j)));
+        }
+        for &(la, lb, _, _) in &link_pairs {
+            coef.extend((0..dof).map(|j| {
+                let (ca, cb) = (link_coef(la as usize, j), link_coef(lb as usize, j));
+                match (ca > 0.0, cb > 0.0) {
+                    (true, false) => ca,
+                    (false, true) => cb,
+                    _ => 0.0,
+                }
+            }));
+        }
+        Ok(Self {
+            dof,
+            fk,
+            links,
+            parts,
+            sphere_c,
+            sphere_r,
+            sphere_in,
+            boxes,
+            part_link,
+            env,
+            link_pairs,
+            self_pairs,
+            coef,
+            blocked: checker.is_blocked().is_some(),
+            padding: checker.options().padding,
+            exact: checker.clone(),
+            counts: Arc::default(),
+        })
+    }
+
+    /// How many states it has bounded, and how many of them went to the exact check,
+    /// since it was built (all threads and clones together).
+    pub fn states_checked(&self) -> (u64, u64) {
+        use std::sync::atomic::Ordering::Relaxed;
+        (
+            self.counts.bounded.load(Relaxed),
+            self.counts.exact.load(Relaxed),
+        )
+    }
+
+    fn num_bounds(&self) -> usize {
+        self.links.len() + self.link_pairs.len()
+    }
+
+    /// Sizes the scratch for this checker.
+    fn prepare(&self, s: &mut Scratch) {
+        let nl = self.fk.len();
+        if s.rot.len() != nl
+            || s.sc.len() != self.sphere_c.len()
+            || s.placed.len() != self.parts.len()
+            || s.lc.len() != self.links.len()
+            || s.boxes.len() != self.boxes.len()
+            || s.lo.len() != self.num_bounds()
+        {
+            s.rot = vec![[splat(0.0); 9]; nl];
+            s.pos = vec![[splat(0.0); 3]; nl];
+            s.sc = vec![[splat(0.0); 3]; self.sphere_c.len()];
+            s.placed = vec![0; self.parts.len()];
+            s.lc = vec![[splat(0.0); 3]; self.links.len()];
+            s.boxes = vec![
+                PlacedBoxStore {
+                    c: [splat(0.0); 3],
+                    rot: [splat(0.0); 9],
+                };
+                self.boxes.len()
+            ];
+            s.box_gen = vec![0; self.boxes.len()];
+            s.lo = vec![splat(0.0); self.num_bounds()];
+            s.caps = vec![0.0; self.num_bounds()];
+            s.generation = 0;
+        }
+        s.q.resize(self.dof, splat(0.0));
+    }
+
+    /// Evaluates the lanes of `s.q`: lower bounds per bound into `s.lo` (at most
+    /// `s.caps`), the least upper bound into `s.up`.
+    fn eval(&self, s: &mut Scratch) {
+        static ARCH: std::sync::LazyLock<pulp::Arch> = std::sync::LazyLock::new(pulp::Arch::new);
+        ARCH.dispatch(Eval { checker: self, s });
+    }
+
+    #[inline(always)]
+    fn eval_impl(&self, s: &mut Scratch) {
+        s.generation += 1;
+        let generation = s.generation;
+        // forward kinematics
+        for (i, l) in self.fk.iter().enumerate() {
+            let (rl, tl): (M3, V3) = match l.joint {
+                Joint::Fixed => (arr9(|k| splat(l.r0[k])), v3s(&l.t0)),
+                Joint::Revolute(j) => {
+                    let (sn, cs) = sin_cos(s.q[j]);
+                    let omc = sub(splat(1.0), cs);
+                    (
+                        arr9(|k| mad(sn, splat(l.b1[k]), mad(omc, splat(l.b2[k]), splat(l.r0[k])))),
+                        v3s(&l.t0),
+                    )
+                }
+                Joint::Prismatic(j) => {
+                    let x = s.q[j];
+                    (
+                        arr9(|k| splat(l.r0[k])),
+                        arr3(|k| mad(x, splat(l.dir[k]), splat(l.t0[k]))),
+                    )
+                }
+            };
+            if i == 0 {
+                s.rot[0] = rl;
+                s.pos[0] = tl;
+            } else {
+                let (pr, pp) = (s.rot[l.parent], s.pos[l.parent]);
+                s.rot[i] = mat_mat(&pr, &rl);
+                let m = &pr;
+                s.pos[i] = arr3(|k| {
+                    mad(
+                        m[3 * k],
+                        tl[0],
+                        mad(m[3 * k + 1], tl[1], mad(m[3 * k + 2], tl[2], pp[k])),
+                    )
+                });
+            }
+        }
+        for (li, l) in self.links.iter().enumerate() {
+            let c = mat_vec(&s.rot[l.link], &l.center);
+            s.lc[li] = arr3(|k| add(c[k], s.pos[l.link][k]));
+        }
+        let mut up = splat(f32::INFINITY);
+        // the environment, link by link
+        for (li, l) in self.links.iter().enumerate() {
+            // a sphere's bound is kept where it is beyond what the piece needs (`cap`)
+            // or beyond the best so far; only closer ones are looked into
+            let cap = splat(s.caps[li]);
+            let mut best = splat(f32::INFINITY);
+            if l.moving && bit(&s.active, li) {
+                for e in &self.env {
+                    let d = sub(e.dist(&s.lc[li]), splat(l.radius));
+                    if all_ge(d, vmin(best, cap)) {
+                        best = vmin(best, d);
+                        continue;
+                    }
+                    let exact = e.exact();
+                    for p in l.p0..l.p1 {
+                        let part = &self.parts[p];
+                        let pc = self.place_point(s, l.link, &part.center);
+                        let d = sub(e.dist(&pc), splat(part.radius));
+                        if all_ge(d, vmin(best, cap)) {
+                            best = vmin(best, d);
+                            continue;
+                        }
+                        if let Some(bi) = part.boxed {
+                            let b = self.placed_box(s, bi, l.link);
+                            let (lo, u) = box_env(&b, e);
+                            best = vmin(best, lo);
+                            up = vmin(up, u);
+                            continue;
+                        }
+                        self.place_spheres(s, p, l.link, generation);
+                        for k in part.s0..part.s1 {
+                            let d = e.dist(&s.sc[k]);
+                            best = vmin(best, sub(d, splat(self.sphere_r[k])));
+                            if exact {
+                                up = vmin(up, sub(d, splat(self.sphere_in[k])));
+                            }
+                        }
+                    }
+                }
+            }
+            s.lo[li] = best;
+        }
+        // self pairs, link pair by link pair
+        let nl = self.links.len();
+        for (pi, &(la, lb, p0, p1)) in self.link_pairs.iter().enumerate() {
+            let b = nl + pi;
+            let cap = splat(s.caps[b]);
+            if !bit(&s.active, b) {
+                s.lo[b] = cap;
+                continue;
+            }
+            let (la, lb) = (la as usize, lb as usize);
+            let d = sub(
+                norm3(&sub3(&s.lc[la], &s.lc[lb])),
+                splat(self.links[la].radius + self.links[lb].radius),
+            );
+            let mut best = d;
+            if !all_ge(d, cap) {
+                best = splat(f32::INFINITY);
+                for &(i, k) in &self.self_pairs[p0 as usize..p1 as usize] {
+                    let (i, k) = (i as usize, k as usize);
+                    let (pa, pb) = (&self.parts[i], &self.parts[k]);
+                    let (lia, lib) = (
+                        self.links[self.part_link[i]].link,
+                        self.links[self.part_link[k]].link,
+                    );
+                    let ca = self.place_point(s, lia, &pa.center);
+                    let cb = self.place_point(s, lib, &pb.center);
+                    let d = sub(norm3(&sub3(&ca, &cb)), splat(pa.radius + pb.radius));
+                    if all_ge(d, vmin(best, cap)) {
+                        best = vmin(best, d);
+                        continue;
+                    }
+                    let (lo, u) = match (pa.boxed, pb.boxed) {
+                        (Some(x), Some(y)) => {
+                            let bx = self.placed_box(s, x, lia);
+                            let by = self.placed_box(s, y, lib);
+                            let axes: [V3; 3] = arr3(|j| [by.rot[j], by.rot[3 + j], by.rot[6 + j]]);
+                            (sat6(&bx, &by.c, &axes, &by.h), splat(f32::INFINITY))
+                        }
+                        (Some(x), None) => self.box_spheres(s, x, lia, k, lib, generation),
+                        (None, Some(y)) => self.box_spheres(s, y, lib, i, lia, generation),
+                        (None, None) if pa.seg.is_some() && pb.seg.is_some() => {
+                            let (Some((a0, a1, ra, ea)), Some((b0, b1, rb, eb))) = (pa.seg, pb.seg)
+                            else {
+                                unreachable!("both segments checked")
+                            };
+                            let d = segment_segment(
+                                &self.place_point(s, lia, &a0),
+                                &self.place_point(s, lia, &a1),
+                                &self.place_point(s, lib, &b0),
+                                &self.place_point(s, lib, &b1),
+                            );
+                            let lo = sub(d, splat(ra + rb));
+                            (lo, if ea && eb { lo } else { splat(f32::INFINITY) })
+                        }
+                        (None, None) => {
+                            self.place_spheres(s, i, lia, generation);
+                            self.place_spheres(s, k, lib, generation);
+                            let (mut lo, mut u) = (splat(f32::INFINITY), splat(f32::INFINITY));
+                            for x in pa.s0..pa.s1 {
+                                for y in pb.s0..pb.s1 {
+                                    let d = norm3(&sub3(&s.sc[x], &s.sc[y]));
+                                    lo = vmin(
+                                        lo,
+                                        sub(d, splat(self.sphere_r[x] + self.sphere_r[y])),
+                                    );
+                                    u = vmin(
+                                        u,
+                                        sub(d, splat(self.sphere_in[x] + self.sphere_in[y])),
+                                    );
+                                }
+                            }
+                            (lo, u)
+                        }
+                    };
+                    best = vmin(best, lo);
+                    up = vmin(up, u);
+                }
+            }
+            s.lo[b] = best;
+        }
+        s.up = up;
+    }
+
+    /// A point of link `link`'s frame placed in every lane.
+    #[inline(always)]
+    fn place_point(&self, s: &Scratch, link: usize, p: &[f32; 3]) -> V3 {
+        let c = mat_vec(&s.rot[link], p);
+        arr3(|k| add(c[k], s.pos[link][k]))
+    }
+
+    #[inline(always)]
+    fn place_spheres(&self, s: &mut Scratch, part: usize, link: usize, generation: u64) {
+        if s.placed[part] == generation {
+            return;
+        }
+        s.placed[part] = generation;
+        let p = &self.parts[part];
+        for k in p.s0..p.s1 {
+            s.sc[k] = self.place_point(s, link, &self.sphere_c[k]);
+        }
+    }
+
+    #[inline(always)]
+    fn placed_box(&self, s: &mut Scratch, bi: usize, link: usize) -> PlacedBox {
+        let b = &self.boxes[bi];
+        if s.box_gen[bi] != s.generation {
+            s.box_gen[bi] = s.generation;
+            s.boxes[bi] = PlacedBoxStore {
+                c: self.place_point(s, link, &b.c),
+                rot: mat_mat_s(&s.rot[link], &b.rot),
+            };
+        }
+        let st = s.boxes[bi];
+        PlacedBox {
+            c: st.c,
+            rot: st.rot,
+            h: b.h,
+        }
+    }
+
+    /// Box `bi` (on link `bl`) against part `part`'s spheres (on link `pl`).
+    #[inline(always)]
+    fn box_spheres(
+        &self,
+        s: &mut Scratch,
+        bi: usize,
+        bl: usize,
+        part: usize,
+        pl: usize,
+        generation: u64,
+    ) -> (V, V) {
+        let b = self.placed_box(s, bi, bl);
+        self.place_spheres(s, part, pl, generation);
+        let p = &self.parts[part];
+        let (mut lo, mut up) = (splat(f32::INFINITY), splat(f32::INFINITY));
+        for k in p.s0..p.s1 {
+            let d = point_placed_box(&s.sc[k], &b);
+            lo = vmin(lo, sub(d, splat(self.sphere_r[k])));
+            up = vmin(up, sub(d, splat(self.sphere_in[k])));
+        }
+        (lo, up)
+    }
+
+    /// Bounds and validity of up to [`LANES`] states `a + t (b - a)` (`ts`), only for
+    /// the bounds in `s.active`: appended to `s.arena` (f64, `num_bounds` each, `+inf`
+    /// for the bounds not looked at; where only the exact check cleared a state, its
+    /// bounds are raised to the padding, and with no padding the state is marked in
+    /// `s.stepped`). Returns `false` as soon as one state is invalid.
+    fn states(&self, a: &[f64], b: &[f64], ts: &[f64], s: &mut Scratch) -> bool {
+        use std::sync::atomic::Ordering::Relaxed;
+        debug_assert!(!ts.is_empty() && ts.len() <= LANES);
+        self.prepare(s);
+        for j in 0..self.dof {
+            let mut v = [0f32; LANES];
+            for (i, x) in v.iter_mut().enumerate() {
+                let t = ts[i.min(ts.len() - 1)];
+                *x = (a[j] + t * (b[j] - a[j])) as f32;
+            }
+            s.q[j] = v;
+        }
+        self.eval(s);
+        self.counts.bounded.fetch_add(ts.len() as u64, Relaxed);
+        let nb = self.num_bounds();
+        let stop = self.padding + FAST_PATH_EPSILON;
+        for (i, &t) in ts.iter().enumerate() {
+            if f64::from(s.up[i]) + 2.0 * BATCH_EPSILON < self.padding {
+                return false;
+            }
+            let start = s.arena.len();
+            let mut clear = true;
+            for k in 0..nb {
+                let lo = if bit(&s.active, k) {
+                    f64::from(s.lo[k][i]) - BATCH_EPSILON
+                } else {
+                    f64::INFINITY
+                };
+                clear &= lo > stop;
+                s.arena.push(lo);
+            }
+            s.ts.push(t);
+            s.stepped.push(false);
+            if clear {
+                continue;
+            }
+            self.counts.exact.fetch_add(1, Relaxed);
+            s.qf.clear();
+            s.qf.extend(a.iter().zip(b).map(|(x, y)| x + t * (y - x)));
+            if !self.exact.is_valid(&s.qf) {
+                return false;
+            }
+            // valid with the padding in the exact model: every distance exceeds it
+            if self.padding > 0.0 {
+                for x in &mut s.arena[start..] {
+                    *x = x.max(self.padding);
+                }
+            } else if let Some(last) = s.stepped.last_mut() {
+                *last = true;
+            }
+        }
+        true
+    }
+
+    fn check_motion_in(&self, a: &[f64], b: &[f64], s: &mut Scratch) -> bool {
+        if self.blocked || !self.exact.in_limits(a) || !self.exact.in_limits(b) {
+            return false;
+        }
+        let dof = self.dof;
+        let nb = self.num_bounds();
+        let words = nb.div_ceil(64);
+        s.travel.clear();
+        for row in self.coef.chunks_exact(dof) {
+            let d: f64 = row
+                .iter()
+                .zip(a.iter().zip(b))
+                .map(|(c, (x, y))| c * (y - x).abs())
+                .sum();
+            s.travel.push(d);
+        }
+        s.arena.clear();
+        s.ts.clear();
+        s.stepped.clear();
+        s.level.clear();
+        s.next.clear();
+        s.masks.clear();
+        // caps for pieces of width w: half their travel, above the padding
+        let set_caps = |s: &mut Scratch, w: f64| {
+            for k in 0..nb {
+                s.caps[k] = ((0.5 * s.travel[k] * w).min(MAX_CAP).max(self.padding)
+                    + 2.0 * BATCH_EPSILON
+                    + FAST_PATH_EPSILON) as f32;
+            }
+        };
+        // the first batch: LANES states evenly spaced, both ends included, every bound
+        // (a batch costs the same however many of its lanes are used)
+        let ts0: [f64; LANES] = std::array::from_fn(|i| i as f64 / (LANES - 1) as f64);
+        self.prepare(s);
+        set_caps(s, 1.0 / (LANES - 1) as f64);
+        s.active.clear();
+        s.active.resize(words, u64::MAX);
+        if !self.states(a, b, &ts0, s) {
+            return false;
+        }
+        // every piece starts with every bound uncertified (mask 0)
+        s.masks.resize(words, u64::MAX);
+        for i in 0..LANES - 1 {
+            s.level.push((i, i + 1, 0));
+        }
+        let slack = FAST_PATH_EPSILON;
+        let resolution = self.exact.options().resolution;
+        let full_steps: f64 = self
+            .exact
+            .joint_reach()
+            .iter()
+            .zip(a.iter().zip(b))
+            .map(|(r, (x, y))| r * (y - x).abs())
+            .sum::<f64>()
+            / resolution;
+        while !s.level.is_empty() {
+            s.pending.clear();
+            let level = std::mem::take(&mut s.level);
+            for &(i0, i1, m0) in &level {
+                let (t0, t1) = (s.ts[i0], s.ts[i1]);
+                let w = t1 - t0;
+                if s.stepped[i0] || s.stepped[i1] {
+                    // an end the bounds cannot clear (no padding): every resolution
+                    // step, exactly
+                    let n = ((full_steps * w).ceil() as usize).max(1);
+                    for k in 1..n {
+                        let t = t0 + w * k as f64 / n as f64;
+                        s.qf.clear();
+                        s.qf.extend(a.iter().zip(b).map(|(x, y)| x + t * (y - x)));
+                        if !self.exact.is_valid(&s.qf) {
+                            return false;
+                        }
+                    }
+                    continue;
+                }
+                // the bounds this piece still has to certify, and how many sub-pieces
+                // their ends suggest
+                let (o0, o1) = (i0 * nb, i1 * nb);
+                let mut need = 1.0f64;
+                let mo = s.masks.len();
+                for wi in 0..words {
+                    let mut left = 0u64;
+                    let mut bits = s.masks[m0 + wi];
+                    while bits != 0 {
+                        let k = wi * 64 + bits.trailing_zeros() as usize;
+                        bits &= bits - 1;
+                        if k >= nb {
+                            break;
+                        }
+                        let sum = s.arena[o0 + k] + s.arena[o1 + k];
+                        let tr = s.travel[k] * w + slack;
+                        if sum <= tr {
+                            need = need.max(tr / sum.max(1e-9));
+                            left |= 1 << (k - wi * 64);
+                        }
+                    }
+                    s.masks.push(left);
+                }
+                if need <= 1.0 {
+                    s.masks.truncate(mo);
+                    continue;
+                }
+                if w < MIN_PIECE {
+                    // a graze closer than the padding can tell: not certified
+                    return false;
+                }
+                let m = (need.ceil() as usize).clamp(2, LANES);
+                let first = s.ts.len() + s.pending.len();
+                for k in 1..m {
+                    s.pending
+                        .push((t0 + w * k as f64 / m as f64, w / m as f64, mo));
+                }
+                // the sub-pieces, by their states' indices once evaluated
+                let mut prev = i0;
+                for k in 0..m - 1 {
+                    s.next.push((prev, first + k, mo));
+                    prev = first + k;
+                }
+                s.next.push((prev, i1, mo));
+            }
+            let pending = std::mem::take(&mut s.pending);
+            let mut k = 0;
+            while k < pending.len() {
+                let end = (k + LANES).min(pending.len());
+                let mut ts = [0.0; LANES];
+                let mut w = 0.0f64;
+                s.active.clear();
+                s.active.resize(words, 0);
+                for (x, &(t, pw, mo)) in ts.iter_mut().zip(&pending[k..end]) {
+                    *x = t;
+                    w = w.max(pw);
+                    for wi in 0..words {
+                        s.active[wi] |= s.masks[mo + wi];
+                    }
+                }
+                set_caps(s, w);
+                if !self.states(a, b, &ts[..end - k], s) {
+                    s.pending = pending;
+                    s.level = level;
+                    return false;
+                }
+                k = end;
+            }
+            s.pending = pending;
+            s.level = std::mem::take(&mut s.next);
+            s.next = level;
+            s.next.clear();
+        }
+        true
+    }
+}
+
+/// Whether bit `k` of the bit set `words` is set.
+#[inline(always)]
+fn bit(words: &[u64], k: usize) -> bool {
+    words[k / 64] >> (k % 64) & 1 == 1
+}
+
+/// [`BatchChecker::eval_impl`] as a [`pulp::WithSimd`] operation: the whole batch is
+/// compiled inside pulp's target-feature functions (AVX2 + FMA on x86-64 where the CPU
+/// has them) and chosen once at run time.
+struct Eval<'a> {
+    checker: &'a BatchChecker,
+    s: &'a mut Scratch,
+}
+
+impl pulp::WithSimd for Eval<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        self.checker.eval_impl(self.s);
+    }
+}
+
+impl StateValidator for BatchChecker {
+    fn dof(&self) -> usize {
+        self.dof
+    }
+    fn is_valid(&self, q: &[f64]) -> bool {
+        if self.blocked || !self.exact.in_limits(q) {
+            return false;
+        }
+        with_scratch(|s| {
+            self.prepare(s);
+            s.arena.clear();
+            s.ts.clear();
+            let cap = (self.padding + 2.0 * BATCH_EPSILON + 2.0 * FAST_PATH_EPSILON) as f32;
+            s.caps.fill(cap);
+            s.active.clear();
+            s.active.resize(self.num_bounds().div_ceil(64), u64::MAX);
+            s.stepped.clear();
+            self.states(q, q, &[0.0], s)
+        })
+    }
+}
+
+impl MotionValidator for BatchChecker {
+    fn check_motion(&self, a: &[f64], b: &[f64]) -> MotionCheck {
+        if a.len() != self.dof || b.len() != self.dof {
+            return MotionCheck::Invalid { last_valid: 0.0 };
+        }
+        if with_scratch(|s| self.check_motion_in(a, b, s)) {
+            MotionCheck::Valid
+        } else {
+            MotionCheck::Invalid { last_valid: 0.0 }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sin_cos_is_accurate() {
+        let mut worst = 0.0f64;
+        for i in -20000..=20000 {
+            let x = i as f64 * 1e-3;
+            let (s, c) = sin_cos(splat(x as f32));
+            let xf = f64::from(x as f32);
+            worst = worst
+                .max((f64::from(s[0]) - xf.sin()).abs())
+                .max((f64::from(c[0]) - xf.cos()).abs());
+        }
+        assert!(worst < 3e-7, "worst error {worst:e}");
+    }
+
+    #[test]
+    fn point_box_distance_is_signed_euclidean() {
+        let rot = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+        let h = [0.1, 0.2, 0.3];
+        let cases = [
+            ([0.3f32, 0.0, 0.0], 0.2f32),
+            ([0.0, 0.0, 0.0], -0.1),
+            ([0.2, 0.3, 0.3], (0.01f32 + 0.01).sqrt()),
+            ([0.05, 0.15, 0.0], -0.05),
+        ];
+        for (p, want) in cases {
+            let d = point_box(&v3s(&p), &[0.0; 3], &rot, &h);
+            assert!((d[0] - want).abs() < 1e-6, "{p:?}: {} vs {want}", d[0]);
+        }
+    }
+}
