@@ -8,11 +8,12 @@
 //! (raw and simplified) is re-checked independently: states interpolated ten times finer
 //! than the validator's resolution, each checked with the exact (parry) query.
 //!
-//! The planning validator (`--checker`): `clearance` (default) is
-//! `geom_gjk::ClearanceChecker`, which certifies segments by distance lower bounds
-//! (conservative advancement) and falls back to resolution steps only next to states
-//! the bounds cannot clear; `steps` is the `ArmChecker` with every resolution step
-//! checked, in bisection order. Both accept exactly the same states.
+//! The planning validator (`--checker`): `batch` (default) is `geom_gjk::BatchChecker`
+//! and `clearance` is `geom_gjk::ClearanceChecker`; both certify segments by distance
+//! lower bounds (conservative advancement) and fall back to resolution steps only next
+//! to states the bounds cannot clear, the batch checker eight states at a time in f32
+//! lanes. `steps` is the `ArmChecker` with every resolution step checked, in bisection
+//! order. All three accept exactly the same states.
 
 use anyhow::{Context, Result, bail};
 use geom_gjk::{ArmChecker, BatchChecker, CheckerOptions, ClearanceChecker, RobotCollider};
@@ -67,10 +68,11 @@ pub struct Args {
     /// Skip the independent fine re-check of the paths.
     #[arg(long)]
     pub no_fine_check: bool,
-    /// The planning validator: `clearance` (distance bounds, segments certified by
-    /// conservative advancement) or `steps` (every resolution step checked, bisection
+    /// The planning validator: `batch` (distance bounds of eight states at a time,
+    /// segments certified by conservative advancement), `clearance` (the same one
+    /// state at a time, f64) or `steps` (every resolution step checked, bisection
     /// order).
-    #[arg(long, value_enum, default_value_t = CheckerKind::Clearance)]
+    #[arg(long, value_enum, default_value_t = CheckerKind::Batch)]
     pub checker: CheckerKind,
 }
 
@@ -392,13 +394,13 @@ mod tests {
     }
 
     #[test]
-    fn both_checkers_solve_and_pass_the_fine_check() {
+    fn every_checker_solves_and_passes_the_fine_check() {
         let Some(path) = scene("panda_table_pick.json") else {
             eprintln!("../shared/bench/mbm is not here: nothing to check");
             return;
         };
         let (robot, names) = panda(&crate::repo_root()).expect("panda");
-        for checker in ["clearance", "steps"] {
+        for checker in ["batch", "clearance", "steps"] {
             let cli = Cli::try_parse_from([
                 "bench-mbm",
                 path.to_str().expect("path"),

@@ -38,6 +38,7 @@
 //! other pieces of its level into batches of eight.
 
 use crate::checker::{ArmChecker, group_pairs};
+use crate::clearance::Clearance;
 use crate::collider::{FAST_PATH_EPSILON, spaced_cover};
 use crate::{Error, Result};
 use std::cell::RefCell;
@@ -966,6 +967,42 @@ impl BatchChecker {
             self.counts.bounded.load(Relaxed),
             self.counts.exact.load(Relaxed),
         )
+    }
+
+    /// Lower bounds of the distance at `q` from the arm to the environment and
+    /// between its checked self pairs (joint limits not looked at), as the batch
+    /// computes them.
+    pub fn clearance_bounds(&self, q: &[f64]) -> Result<Clearance> {
+        if q.len() != self.dof || q.iter().any(|x| !x.is_finite()) {
+            return Err(Error::BadParameter {
+                what: "q",
+                value: q.len() as f64,
+                expected: "finite, one value per joint",
+            });
+        }
+        if self.blocked {
+            return Ok(Clearance { env: 0.0, own: 0.0 });
+        }
+        Ok(with_scratch(|s| {
+            self.prepare(s);
+            for (j, x) in q.iter().enumerate() {
+                s.q[j] = splat(*x as f32);
+            }
+            s.caps.fill(f32::INFINITY);
+            s.active.clear();
+            s.active.resize(self.num_bounds().div_ceil(64), u64::MAX);
+            self.eval(s);
+            let nl = self.links.len();
+            let fold = |v: &[V]| {
+                v.iter()
+                    .map(|x| f64::from(x[0]) - BATCH_EPSILON)
+                    .fold(f64::INFINITY, f64::min)
+            };
+            Clearance {
+                env: fold(&s.lo[..nl]),
+                own: fold(&s.lo[nl..]),
+            }
+        }))
     }
 
     fn num_bounds(&self) -> usize {

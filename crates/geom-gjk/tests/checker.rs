@@ -5,7 +5,9 @@
 mod common;
 
 use common::{Chain6, chain6_robot, random_q};
-use geom_gjk::{ArmChecker, CheckerOptions, ClearanceChecker, CollisionWorld, RobotId};
+use geom_gjk::{
+    ArmChecker, BatchChecker, CheckerOptions, ClearanceChecker, CollisionWorld, RobotId,
+};
 use nalgebra::Vector3;
 use rand_pcg::Pcg64;
 use tamp_core::rand::SeedableRng;
@@ -486,6 +488,181 @@ fn clearance_checkers_of_different_worlds_share_a_thread() {
     let exact_plain = ArmChecker::new(&w, a, CheckerOptions::default()).expect("checker");
     let exact_carrying = ArmChecker::new(&wc, ac, CheckerOptions::default()).expect("checker");
     let mut rng = Pcg64::seed_from_u64(14);
+    for _ in 0..500 {
+        let q = random_q(&mut rng, 6);
+        assert_eq!(plain.is_valid(&q), exact_plain.is_valid(&q));
+        assert_eq!(carrying.is_valid(&q), exact_carrying.is_valid(&q));
+    }
+}
+
+#[test]
+fn batch_bounds_are_lower_bounds_of_the_exact_distance() {
+    let (w, a) = cluttered_world_carrying();
+    let exact = ArmChecker::new(&w, a, CheckerOptions::default()).expect("checker");
+    let c = BatchChecker::from_checker(&exact).expect("a tree");
+    let mut rng = Pcg64::seed_from_u64(21);
+    let (mut gaps, mut free) = (Vec::new(), 0);
+    for _ in 0..2000 {
+        let q = random_q(&mut rng, 6);
+        let b = c.clearance_bounds(&q).expect("bounds");
+        let bound = b.env.min(b.own);
+        let d = exact.min_distance(&q).expect("distance");
+        assert!(
+            bound <= d + 1e-9,
+            "bound {bound} above the exact distance {d} at {q:?}"
+        );
+        if d > 0.0 {
+            free += 1;
+            gaps.push(d - bound);
+        }
+    }
+    assert!(free > 200, "free states {free}");
+    gaps.sort_by(f64::total_cmp);
+    let median = gaps[gaps.len() / 2];
+    assert!(median < 0.01, "median looseness {median} m");
+}
+
+#[test]
+fn batch_checker_accepts_the_states_of_the_exact_checker() {
+    // the carried box, the other arm, a hull and a cylinder base: every kind of item
+    let (wc, ac) = cluttered_world_carrying();
+    let (w, _, b) = cluttered_world();
+    for (world, robot) in [(&wc, ac), (&w, b)] {
+        for padding in [0.0, 0.01] {
+            let exact = ArmChecker::new(
+                world,
+                robot,
+                CheckerOptions::default().with_padding(padding),
+            )
+            .expect("checker");
+            let c = BatchChecker::from_checker(&exact).expect("a tree");
+            let mut rng = Pcg64::seed_from_u64(22);
+            let mut valid = 0;
+            for _ in 0..3000 {
+                let q = random_q(&mut rng, 6);
+                let v = c.is_valid(&q);
+                assert_eq!(v, exact.is_valid(&q), "the checkers disagree at {q:?}");
+                valid += usize::from(v);
+            }
+            assert!(valid > 300, "valid states {valid}");
+            let (bounded, exact_checks) = c.states_checked();
+            assert_eq!(bounded, 3000);
+            // most states are decided by the bounds alone
+            assert!(exact_checks < 1500, "{exact_checks} exact checks");
+        }
+    }
+}
+
+#[test]
+fn batch_certified_segments_are_free_at_fine_resolution() {
+    let (w, a) = cluttered_world_carrying();
+    let exact = ArmChecker::new(&w, a, CheckerOptions::default()).expect("checker");
+    for padding in [0.0025, 0.0] {
+        let steps = ArmChecker::new(
+            &w,
+            a,
+            CheckerOptions::default()
+                .with_padding(padding)
+                .with_resolution(0.005),
+        )
+        .expect("checker");
+        let c = BatchChecker::from_checker(&steps).expect("a tree");
+        let mut rng = Pcg64::seed_from_u64(23);
+        let (mut certified, mut agree, mut tried) = (0, 0, 0);
+        while tried < 300 {
+            let qa = random_q(&mut rng, 6);
+            if !c.is_valid(&qa) {
+                continue;
+            }
+            let scale = [0.05, 0.3, 1.0][tried % 3];
+            let qb: Vec<f64> = qa
+                .iter()
+                .zip(random_q(&mut rng, 6))
+                .map(|(x, y)| (x + scale * (y - x)).clamp(-3.0, 3.0))
+                .collect();
+            tried += 1;
+            let ok = c.check_motion(&qa, &qb).is_valid();
+            assert_eq!(
+                ok,
+                c.check_motion(&qa, &qb).is_valid(),
+                "deterministic verdict"
+            );
+            agree += usize::from(ok == steps.check_motion(&qa, &qb).is_valid());
+            if !ok {
+                continue;
+            }
+            certified += 1;
+            let n = 20 * steps.motion_steps(&qa, &qb);
+            for i in 0..=n {
+                let t = i as f64 / n as f64;
+                let q: Vec<f64> = qa.iter().zip(&qb).map(|(x, y)| x + t * (y - x)).collect();
+                assert!(
+                    !exact.collides(&q).expect("check"),
+                    "certified segment {qa:?} -> {qb:?} collides at t = {t} (padding {padding})"
+                );
+            }
+        }
+        assert!(certified > 80, "certified {certified} of {tried}");
+        assert!(
+            agree as f64 > 0.9 * tried as f64,
+            "agree with the step checker on {agree} of {tried}"
+        );
+    }
+}
+
+#[test]
+fn batch_checker_rejects_bad_input() {
+    let (w, a) = cluttered_world_carrying();
+    let c = BatchChecker::new(&w, a, CheckerOptions::default()).expect("checker");
+    assert!(c.clearance_bounds(&[0.0; 5]).is_err());
+    assert!(c.clearance_bounds(&[f64::NAN; 6]).is_err());
+    assert!(!c.is_valid(&[f64::NAN; 6]));
+    assert!(!c.is_valid(&[0.0; 7]));
+    assert!(
+        !c.is_valid(&[3.5, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        "beyond the limits"
+    );
+    let mut rng = Pcg64::seed_from_u64(25);
+    let q = std::iter::repeat_with(|| random_q(&mut rng, 6))
+        .find(|q| c.is_valid(q))
+        .expect("a valid state");
+    assert!(c.check_motion(&q, &q).is_valid());
+    assert!(!c.check_motion(&q, &[0.0; 5]).is_valid());
+    assert!(!c.check_motion(&q, &[f64::INFINITY; 6]).is_valid());
+    assert!(!c.check_motion(&q, &[f64::NAN; 6]).is_valid());
+    // kinematics without a tree cannot be compiled
+    let arm = tamp_core::testing::TwoLinkArm::default();
+    let geometry = tamp_core::RobotGeometry {
+        link_names: arm.link_names().to_vec(),
+        shapes: vec![tamp_core::LinkShape {
+            link: 1,
+            origin: Pose::identity(),
+            shape: Shape::Sphere { radius: 0.05 },
+        }],
+        allowed: Default::default(),
+    };
+    let robot = std::sync::Arc::new(
+        geom_gjk::RobotCollider::from_kinematics(arm, &geometry).expect("robot"),
+    );
+    let mut w2 = CollisionWorld::new();
+    let id = w2
+        .add_robot("two", robot, Pose::identity(), &[0.0, 0.0])
+        .expect("robot");
+    assert!(matches!(
+        BatchChecker::new(&w2, id, CheckerOptions::default()),
+        Err(geom_gjk::Error::NoKinematicTree(_))
+    ));
+}
+
+#[test]
+fn batch_checkers_of_different_worlds_share_a_thread() {
+    let (w, a, _) = cluttered_world();
+    let (wc, ac) = cluttered_world_carrying();
+    let plain = BatchChecker::new(&w, a, CheckerOptions::default()).expect("checker");
+    let carrying = BatchChecker::new(&wc, ac, CheckerOptions::default()).expect("checker");
+    let exact_plain = ArmChecker::new(&w, a, CheckerOptions::default()).expect("checker");
+    let exact_carrying = ArmChecker::new(&wc, ac, CheckerOptions::default()).expect("checker");
+    let mut rng = Pcg64::seed_from_u64(24);
     for _ in 0..500 {
         let q = random_q(&mut rng, 6);
         assert_eq!(plain.is_valid(&q), exact_plain.is_valid(&q));

@@ -404,7 +404,10 @@ fn kinematic_tree_reproduces_link_poses() {
                 tree.link_poses(&q, &mut b).expect("tree fk");
                 for (x, y) in a.iter().zip(&b) {
                     let dp = (x.translation.vector - y.translation.vector).norm();
-                    assert!(dp < 1e-12 && x.rotation.angle_to(&y.rotation) < 1e-9, "{name}");
+                    assert!(
+                        dp < 1e-12 && x.rotation.angle_to(&y.rotation) < 1e-9,
+                        "{name}"
+                    );
                 }
             }
         }

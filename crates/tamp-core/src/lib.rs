@@ -18,7 +18,8 @@ pub use error::{Error, Result};
 pub use feasibility::{FeasibilityPredictor, Prediction};
 pub use geometry::{AllowedCollisions, LinkShape, RobotGeometry, Shape};
 pub use model::{
-    Dynamics, IkError, IkSolution, InverseKinematics, KinematicTree, Kinematics, TreeJoint, TreeLink,
+    Dynamics, IkError, IkSolution, InverseKinematics, KinematicTree, Kinematics, TreeJoint,
+    TreeLink,
 };
 pub use planning::{
     Constraint, MotionCheck, MotionPlanner, MotionValidator, PlanError, PlanStats, Problem,

@@ -7,8 +7,8 @@ use geom_gjk::RobotCollider;
 use nalgebra::{Isometry3, Matrix6xX, Translation3, UnitQuaternion, Vector3};
 use std::sync::Arc;
 use tamp_core::{
-    AllowedCollisions, JointLimits, Kinematics, LinkShape, Pose, Result, RobotGeometry, Shape,
-    error::check_vector,
+    AllowedCollisions, JointLimits, KinematicTree, Kinematics, LinkShape, Pose, Result,
+    RobotGeometry, Shape, TreeJoint, TreeLink, error::check_vector,
 };
 
 /// Six revolute joints (axes z, y, y, z, y, z in their link frames), links of the given
@@ -73,6 +73,30 @@ impl Kinematics for Chain6 {
         }
         poses[7] = t * Pose::translation(0.0, 0.0, self.lengths[5] + 0.02);
         Ok(())
+    }
+    fn kinematic_tree(&self) -> Option<KinematicTree> {
+        let mut links = vec![TreeLink {
+            parent: 0,
+            origin: Pose::identity(),
+            joint: TreeJoint::Fixed,
+        }];
+        for i in 0..6 {
+            let off = if i == 0 { 0.1 } else { self.lengths[i - 1] };
+            links.push(TreeLink {
+                parent: i,
+                origin: Pose::translation(0.0, 0.0, off),
+                joint: TreeJoint::Revolute {
+                    index: i,
+                    axis: axis(AXES[i]),
+                },
+            });
+        }
+        links.push(TreeLink {
+            parent: 6,
+            origin: Pose::translation(0.0, 0.0, self.lengths[5] + 0.02),
+            joint: TreeJoint::Fixed,
+        });
+        Some(KinematicTree { links })
     }
     fn jacobian(&self, q: &[f64], link: usize, jac: &mut Matrix6xX<f64>) -> Result<()> {
         let mut poses = vec![Pose::identity(); 8];
