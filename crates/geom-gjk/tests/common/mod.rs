@@ -80,14 +80,14 @@ impl Kinematics for Chain6 {
             origin: Pose::identity(),
             joint: TreeJoint::Fixed,
         }];
-        for i in 0..6 {
+        for (i, &k) in AXES.iter().enumerate() {
             let off = if i == 0 { 0.1 } else { self.lengths[i - 1] };
             links.push(TreeLink {
                 parent: i,
                 origin: Pose::translation(0.0, 0.0, off),
                 joint: TreeJoint::Revolute {
                     index: i,
-                    axis: axis(AXES[i]),
+                    axis: axis(k),
                 },
             });
         }
