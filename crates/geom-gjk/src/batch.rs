@@ -245,6 +245,10 @@ struct FkLink {
     /// `r0 a`: the prismatic direction in the parent frame.
     dir: [f32; 3],
     joint: Joint,
+    /// Whether `r0` is the identity (a fixed link then only translates).
+    ident: bool,
+    /// Whether it or a link below it carries a primitive (else it is not computed).
+    needed: bool,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -467,22 +471,30 @@ fn point_placed_box(p: &V3, b: &PlacedBox) -> V {
 
 /// Separating-axis lower bound of the distance between a placed arm box `a` and the
 /// box with centre `c`, axes `axes[j]` (per lane) and half extents `hb`: the largest
-/// gap along the six face normals.
+/// gap along the fifteen axes (face normals and edge cross products; a cross product
+/// of nearly parallel edges is skipped).
 #[inline(always)]
-fn sat6(a: &PlacedBox, c: &V3, axes: &[V3; 3], hb: &[f32; 3]) -> V {
+fn sat(a: &PlacedBox, c: &V3, axes: &[V3; 3], hb: &[f32; 3]) -> V {
     let d = sub3(c, &a.c);
     let ax: [V3; 3] = arr3(|i| [a.rot[i], a.rot[3 + i], a.rot[6 + i]]);
-    // r[i][j] = |a_i . b_j|
-    let r: [[V; 3]; 3] = arr3(|i| arr3(|j| vabs(dot3(&ax[i], &axes[j]))));
+    // rs[i][j] = a_i . b_j, r = |rs|, t = d in a's axes
+    let mut rs = [[splat(0.0); 3]; 3];
+    let mut r = [[splat(0.0); 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            rs[i][j] = dot3(&ax[i], &axes[j]);
+            r[i][j] = vabs(rs[i][j]);
+        }
+    }
+    let t: V3 = arr3(|i| dot3(&d, &ax[i]));
     let mut best = splat(f32::NEG_INFINITY);
     for i in 0..3 {
-        let proj = vabs(dot3(&d, &ax[i]));
         let rb = mad(
             r[i][0],
             splat(hb[0]),
             mad(r[i][1], splat(hb[1]), muls(r[i][2], hb[2])),
         );
-        best = vmax(best, sub(sub(proj, splat(a.h[i])), rb));
+        best = vmax(best, sub(sub(vabs(t[i]), splat(a.h[i])), rb));
     }
     for j in 0..3 {
         let proj = vabs(dot3(&d, &axes[j]));
@@ -492,6 +504,22 @@ fn sat6(a: &PlacedBox, c: &V3, axes: &[V3; 3], hb: &[f32; 3]) -> V {
             mad(r[1][j], splat(a.h[1]), muls(r[2][j], a.h[2])),
         );
         best = vmax(best, sub(sub(proj, splat(hb[j])), ra));
+    }
+    // axes a_i x b_j, in a's frame: |n . d| = |t_{i2} rs_{i1 j} - t_{i1} rs_{i2 j}|
+    for i in 0..3 {
+        let (i1, i2) = ((i + 1) % 3, (i + 2) % 3);
+        for j in 0..3 {
+            let (j1, j2) = ((j + 1) % 3, (j + 2) % 3);
+            let proj = vabs(sub(mul(t[i2], rs[i1][j]), mul(t[i1], rs[i2][j])));
+            let ra = mad(splat(a.h[i1]), r[i2][j], muls(r[i1][j], a.h[i2]));
+            let rb = mad(splat(hb[j1]), r[i][j2], muls(r[i][j1], hb[j2]));
+            let n2 = sub(splat(1.0), mul(rs[i][j], rs[i][j]));
+            let gap = lanes(|k| {
+                let g = (proj[k] - ra[k] - rb[k]) / n2[k].max(1e-3).sqrt();
+                if n2[k] > 1e-3 { g } else { f32::NEG_INFINITY }
+            });
+            best = vmax(best, gap);
+        }
     }
     best
 }
@@ -545,9 +573,18 @@ fn box_env(b: &PlacedBox, e: &Env) -> (V, V) {
             let d = sub(point_placed_box(&p, b), splat(*r));
             (d, if *exact { d } else { inf })
         }
-        Env::Box { c, rot, h } => (sat6(b, &v3s(c), &axes_of(rot), h), inf),
-        Env::Capsule { obb, .. } | Env::Cylinder { obb, .. } => {
-            (sat6(b, &v3s(&obb.c), &axes_of(&obb.rot), &obb.h), inf)
+        Env::Box { c, rot, h } => (sat(b, &v3s(c), &axes_of(rot), h), inf),
+        Env::Capsule { obb, r, .. } | Env::Cylinder { obb, r, .. } => {
+            // inside its bounding box, and inside the capsule around its axis segment
+            // (a cylinder's segment reaches its end faces)
+            let half = match e {
+                Env::Cylinder { h, .. } => *h,
+                _ => obb.h[2] - r,
+            };
+            let (c, axes) = (v3s(&obb.c), axes_of(&obb.rot));
+            let around = sat(b, &c, &axes, &obb.h);
+            let axis = sub(sat(b, &c, &axes, &[0.0, 0.0, half]), splat(*r));
+            (vmax(around, axis), inf)
         }
     }
 }
@@ -618,6 +655,11 @@ struct Scratch {
     /// Sphere centres (base frame), placed lazily per part.
     sc: Vec<V3>,
     placed: Vec<u64>,
+    /// Per part, placed lazily: its sphere's centre and its segment's end points.
+    pc: Vec<V3>,
+    pseg: Vec<(V3, V3)>,
+    pc_gen: Vec<u64>,
+    pseg_gen: Vec<u64>,
     /// Arm boxes placed lazily.
     boxes: Vec<PlacedBoxStore>,
     box_gen: Vec<u64>,
@@ -723,6 +765,8 @@ pub struct BatchChecker {
     /// Per part: its link (index into `links`).
     part_link: Vec<usize>,
     env: Vec<Env>,
+    /// Per environment item: a sphere around it (centre, radius), the first cull.
+    env_ball: Vec<([f32; 3], f32)>,
     /// Self pairs grouped by link pair: `(link a, link b, start, end)` into
     /// `self_pairs` (part indices).
     link_pairs: Vec<(u32, u32, u32, u32)>,
@@ -800,10 +844,23 @@ impl BatchChecker {
                     t0: f32x3(&l.origin.translation.vector),
                     dir: f32x3(&(r0 * axis)),
                     joint,
+                    ident: (r0 - nalgebra::Matrix3::identity()).abs().max() < 1e-12,
+                    needed: false,
                 }
             })
             .collect();
+        let mut fk: Vec<FkLink> = fk;
         let parts_view = checker.parts_view();
+        for (link, ..) in &parts_view {
+            let mut l = *link;
+            while !fk[l].needed {
+                fk[l].needed = true;
+                if l == 0 {
+                    break;
+                }
+                l = fk[l].parent;
+            }
+        }
         let mut by_link: Vec<usize> = parts_view.iter().map(|p| p.0).collect();
         by_link.sort_unstable();
         by_link.dedup();
@@ -905,10 +962,18 @@ impl BatchChecker {
                 moving,
             });
         }
-        let env = checker
-            .env_view()
-            .into_iter()
-            .map(|(shape, pose)| Env::new(shape, &pose))
+        let env_view = checker.env_view();
+        let env = env_view
+            .iter()
+            .map(|(shape, pose)| Env::new(shape, pose))
+            .collect();
+        let env_ball = env_view
+            .iter()
+            .map(|(shape, pose)| {
+                // rounded up: the f32 radius must not shrink the sphere
+                let r = shape.bounding_radius() * (1.0 + 1e-6) + 1e-6;
+                (f32x3(&pose.translation.vector), r as f32)
+            })
             .collect();
         // self pairs in part order (checker part index -> our part index)
         let pairs: Vec<(u32, u32)> = checker
@@ -949,6 +1014,7 @@ impl BatchChecker {
             boxes,
             part_link,
             env,
+            env_ball,
             link_pairs,
             self_pairs,
             coef,
@@ -1015,6 +1081,7 @@ impl BatchChecker {
         if s.rot.len() != nl
             || s.sc.len() != self.sphere_c.len()
             || s.placed.len() != self.parts.len()
+            || s.pc.len() != self.parts.len()
             || s.lc.len() != self.links.len()
             || s.boxes.len() != self.boxes.len()
             || s.lo.len() != self.num_bounds()
@@ -1023,6 +1090,10 @@ impl BatchChecker {
             s.pos = vec![[splat(0.0); 3]; nl];
             s.sc = vec![[splat(0.0); 3]; self.sphere_c.len()];
             s.placed = vec![0; self.parts.len()];
+            s.pc = vec![[splat(0.0); 3]; self.parts.len()];
+            s.pseg = vec![([splat(0.0); 3], [splat(0.0); 3]); self.parts.len()];
+            s.pc_gen = vec![0; self.parts.len()];
+            s.pseg_gen = vec![0; self.parts.len()];
             s.lc = vec![[splat(0.0); 3]; self.links.len()];
             s.boxes = vec![
                 PlacedBoxStore {
@@ -1052,6 +1123,16 @@ impl BatchChecker {
         let generation = s.generation;
         // forward kinematics
         for (i, l) in self.fk.iter().enumerate() {
+            if !l.needed {
+                continue;
+            }
+            if i > 0 && l.ident && matches!(l.joint, Joint::Fixed) {
+                let (pr, pp) = (s.rot[l.parent], s.pos[l.parent]);
+                s.rot[i] = pr;
+                let t = mat_vec(&pr, &l.t0);
+                s.pos[i] = arr3(|k| add(t[k], pp[k]));
+                continue;
+            }
             let (rl, tl): (M3, V3) = match l.joint {
                 Joint::Fixed => (arr9(|k| splat(l.r0[k])), v3s(&l.t0)),
                 Joint::Revolute(j) => {
@@ -1098,16 +1179,22 @@ impl BatchChecker {
             let cap = splat(s.caps[li]);
             let mut best = splat(f32::INFINITY);
             if l.moving && bit(&s.active, li) {
-                for e in &self.env {
+                for (e, (ec, er)) in self.env.iter().zip(&self.env_ball) {
+                    let thr = vmin(best, cap);
+                    let d = sub(norm3(&sub3s(&s.lc[li], ec)), splat(l.radius + er));
+                    if all_ge(d, thr) {
+                        best = vmin(best, d);
+                        continue;
+                    }
                     let d = sub(e.dist(&s.lc[li]), splat(l.radius));
-                    if all_ge(d, vmin(best, cap)) {
+                    if all_ge(d, thr) {
                         best = vmin(best, d);
                         continue;
                     }
                     let exact = e.exact();
                     for p in l.p0..l.p1 {
                         let part = &self.parts[p];
-                        let pc = self.place_point(s, l.link, &part.center);
+                        let pc = self.part_center(s, p, l.link);
                         let d = sub(e.dist(&pc), splat(part.radius));
                         if all_ge(d, vmin(best, cap)) {
                             best = vmin(best, d);
@@ -1157,8 +1244,8 @@ impl BatchChecker {
                         self.links[self.part_link[i]].link,
                         self.links[self.part_link[k]].link,
                     );
-                    let ca = self.place_point(s, lia, &pa.center);
-                    let cb = self.place_point(s, lib, &pb.center);
+                    let ca = self.part_center(s, i, lia);
+                    let cb = self.part_center(s, k, lib);
                     let d = sub(norm3(&sub3(&ca, &cb)), splat(pa.radius + pb.radius));
                     if all_ge(d, vmin(best, cap)) {
                         best = vmin(best, d);
@@ -1169,7 +1256,7 @@ impl BatchChecker {
                             let bx = self.placed_box(s, x, lia);
                             let by = self.placed_box(s, y, lib);
                             let axes: [V3; 3] = arr3(|j| [by.rot[j], by.rot[3 + j], by.rot[6 + j]]);
-                            (sat6(&bx, &by.c, &axes, &by.h), splat(f32::INFINITY))
+                            (sat(&bx, &by.c, &axes, &by.h), splat(f32::INFINITY))
                         }
                         (Some(x), None) => self.box_spheres(s, x, lia, k, lib, generation),
                         (None, Some(y)) => self.box_spheres(s, y, lib, i, lia, generation),
@@ -1178,12 +1265,9 @@ impl BatchChecker {
                             else {
                                 unreachable!("both segments checked")
                             };
-                            let d = segment_segment(
-                                &self.place_point(s, lia, &a0),
-                                &self.place_point(s, lia, &a1),
-                                &self.place_point(s, lib, &b0),
-                                &self.place_point(s, lib, &b1),
-                            );
+                            let (p1, q1) = self.part_segment(s, i, lia, &a0, &a1);
+                            let (p2, q2) = self.part_segment(s, k, lib, &b0, &b1);
+                            let d = segment_segment(&p1, &q1, &p2, &q2);
                             let lo = sub(d, splat(ra + rb));
                             (lo, if ea && eb { lo } else { splat(f32::INFINITY) })
                         }
@@ -1221,6 +1305,33 @@ impl BatchChecker {
     fn place_point(&self, s: &Scratch, link: usize, p: &[f32; 3]) -> V3 {
         let c = mat_vec(&s.rot[link], p);
         arr3(|k| add(c[k], s.pos[link][k]))
+    }
+
+    /// Part `p`'s sphere centre (on link `link`), placed once per batch.
+    #[inline(always)]
+    fn part_center(&self, s: &mut Scratch, p: usize, link: usize) -> V3 {
+        if s.pc_gen[p] != s.generation {
+            s.pc_gen[p] = s.generation;
+            s.pc[p] = self.place_point(s, link, &self.parts[p].center);
+        }
+        s.pc[p]
+    }
+
+    /// Part `p`'s segment end points `a`, `b` (on link `link`), placed once per batch.
+    #[inline(always)]
+    fn part_segment(
+        &self,
+        s: &mut Scratch,
+        p: usize,
+        link: usize,
+        a: &[f32; 3],
+        b: &[f32; 3],
+    ) -> (V3, V3) {
+        if s.pseg_gen[p] != s.generation {
+            s.pseg_gen[p] = s.generation;
+            s.pseg[p] = (self.place_point(s, link, a), self.place_point(s, link, b));
+        }
+        s.pseg[p]
     }
 
     #[inline(always)]
