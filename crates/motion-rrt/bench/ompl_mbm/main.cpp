@@ -4,7 +4,7 @@
 // Both planners see the same problems (the ones valid in our model, as `cargo xtask
 // bench-mbm` counts them) and the same state check: OMPL's StateValidityChecker calls
 // the project's exact ArmChecker::is_valid (2.5 mm padding) through the C ABI of the
-// ompl-mbm staticlib (src/lib.rs). Ours plans with RrtConnect + ClearanceChecker exactly
+// ompl-mbm staticlib (src/lib.rs). Ours plans with RrtConnect + BatchChecker exactly
 // as bench-mbm does (range 1.0, seed + index, 5 mm resolution) and, as a third column
 // ("ours-d"), with OMPL's DiscreteMotionValidator scheme written in Rust over the same
 // ArmChecker (src/lib.rs, OmplOrder: same step, end state first, then OMPL's bisection
@@ -330,7 +330,7 @@ int main(int argc, char **argv) {
   for (const auto &f : opt.files) scenes.push_back(bench(f, opt, csv));
   if (csv) std::fclose(csv);
 
-  std::printf("\nours = our RrtConnect + ClearanceChecker (bench-mbm); ours-d = our RrtConnect + "
+  std::printf("\nours = our RrtConnect + BatchChecker (bench-mbm); ours-d = our RrtConnect + "
               "OMPL's discrete motion check over the same ArmChecker; OMPL = RRTConnect + "
               "DiscreteMotionValidator. Times: median over problems of each problem's median "
               "run (us), problems every run of which solved.\n");

@@ -6,7 +6,7 @@
 //! them), the problem's world and three checkers built as `bench-mbm` builds them:
 //! - the planning `ArmChecker` (padding 2.5 mm, resolution 5 mm): [`mbm_is_valid`] is
 //!   its `is_valid` (joint limits and collision), the state check OMPL calls;
-//! - the `ClearanceChecker` made from it, with which [`mbm_plan_ours`] runs our
+//! - the `BatchChecker` made from it, with which [`mbm_plan_ours`] runs our
 //!   `RrtConnect` (range 1.0, seeded `Pcg64`, timeout) exactly as `bench-mbm` does;
 //! - the fine checker (no padding, 0.5 mm) of `bench-mbm`'s independent re-check
 //!   ([`mbm_fine_check`]), used on both planners' paths.
@@ -17,7 +17,7 @@
 #![allow(unsafe_code)]
 
 use anyhow::{Context, Result, anyhow, bail};
-use geom_gjk::{ArmChecker, CheckerOptions, ClearanceChecker};
+use geom_gjk::{ArmChecker, BatchChecker, CheckerOptions};
 use motion_rrt::{RrtConnect, RrtConnectConfig};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
@@ -52,7 +52,7 @@ struct Valid {
     /// The goals valid in our model (OMPL's `GoalStates`).
     valid_goals: Vec<Vec<f64>>,
     checker: ArmChecker,
-    clearance: ClearanceChecker,
+    clearance: BatchChecker,
     fine: ArmChecker,
 }
 
@@ -78,7 +78,7 @@ pub struct OursResult {
     pub plan_us: f64,
     /// Waypoints of the raw path (0 when unsolved).
     pub waypoints: usize,
-    /// States the clearance checker evaluated (bounded and exact) in this run.
+    /// States the batch checker evaluated (bounded and exact) in this run.
     pub states: u64,
     /// Segments of the raw path failing the fine check (-1: not checked).
     pub fine_failures: i64,
@@ -130,7 +130,7 @@ impl Scene {
                 .with_resolution(RESOLUTION)
                 .with_padding(PADDING);
             let checker = ArmChecker::new(&world, id, options)?;
-            let clearance = ClearanceChecker::from_checker(&checker);
+            let clearance = BatchChecker::from_checker(&checker)?;
             let fine = ArmChecker::new(
                 &world,
                 id,
@@ -179,7 +179,7 @@ impl Scene {
             .ok_or_else(|| anyhow!("problem {i} of {}", self.problems.len()))
     }
 
-    /// Plans problem `i` with our RRT-Connect and `validator` (the clearance checker:
+    /// Plans problem `i` with our RRT-Connect and `validator` (the batch checker:
     /// exactly as `bench-mbm` does); `check` runs the fine check on the raw path (not
     /// timed).
     pub fn plan_ours(
@@ -201,7 +201,7 @@ impl Scene {
         let seed = seed.wrapping_add(p.seed_offset);
         let discrete = OmplOrder::new(&p.checker);
         let v: &dyn MotionValidator = match validator {
-            Validator::Clearance => &p.clearance,
+            Validator::Batch => &p.clearance,
             Validator::OmplOrder => &discrete,
         };
         let before = p.clearance.states_checked();
@@ -213,7 +213,7 @@ impl Scene {
         let plan_us = t0.elapsed().as_secs_f64() * 1e6;
         let after = p.clearance.states_checked();
         let states = match validator {
-            Validator::Clearance => (after.0 + after.1).saturating_sub(before.0 + before.1),
+            Validator::Batch => (after.0 + after.1).saturating_sub(before.0 + before.1),
             Validator::OmplOrder => discrete.states(),
         };
         let mut out = OursResult {
@@ -237,9 +237,9 @@ impl Scene {
 /// The motion validator our planner runs with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Validator {
-    /// `geom_gjk::ClearanceChecker` (bench-mbm's default): segments certified by
+    /// `geom_gjk::BatchChecker` (bench-mbm's default): segments certified by
     /// distance lower bounds.
-    Clearance,
+    Batch,
     /// [`OmplOrder`] over the planning `ArmChecker`: the states OMPL's
     /// `DiscreteMotionValidator` checks, in its order.
     OmplOrder,
@@ -586,7 +586,7 @@ pub unsafe extern "C" fn mbm_is_valid(s: *const Scene, i: usize, q: *const f64) 
     })
 }
 
-/// Plans problem `i` with our RRT-Connect (range 1.0) and the clearance checker, with
+/// Plans problem `i` with our RRT-Connect (range 1.0) and the batch checker, with
 /// the seed `seed + index` as `bench-mbm`, up to `timeout_s` seconds; `check != 0`
 /// fine-checks the raw path (after the timing). 0, or -1 on error.
 ///
@@ -603,11 +603,11 @@ pub unsafe extern "C" fn mbm_plan_ours(
     out: *mut OursResult,
 ) -> c_int {
     // SAFETY: forwarded contract.
-    unsafe { plan(s, i, seed, timeout_s, check, Validator::Clearance, out) }
+    unsafe { plan(s, i, seed, timeout_s, check, Validator::Batch, out) }
 }
 
 /// As [`mbm_plan_ours`], with [`OmplOrder`] (OMPL's discrete motion check over the
-/// same `ArmChecker`) instead of the clearance checker.
+/// same `ArmChecker`) instead of the batch checker.
 ///
 /// # Safety
 /// As [`mbm_plan_ours`].
