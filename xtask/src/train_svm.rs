@@ -48,6 +48,11 @@ pub struct Args {
     /// Held-out test poses per robot.
     #[arg(long, default_value_t = 5_000)]
     pub test: usize,
+    /// More training poses, drawn after the test poses of the stream: the training
+    /// set grows and the test set (the `--test` poses after the first `--samples`)
+    /// stays the same.
+    #[arg(long, default_value_t = 0)]
+    pub extra_samples: usize,
     /// Seed of the pose sampler, the labeller and the folds.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -426,6 +431,21 @@ fn labels_file(dir: &Path, robot: &str, kind: &str, args: &Args) -> PathBuf {
         String::new()
     };
     dir.join(format!("{robot}-{kind}-s{}{passes}.csv", args.seed))
+}
+
+/// Training and test poses of a labelled stream: the first `samples` and everything
+/// after the test poses (`--extra-samples`) train, the `test` poses after the first
+/// `samples` test, so the test set stays the same when the training set grows.
+fn split_poses(
+    poses: &[LabelledPose],
+    samples: usize,
+    test: usize,
+) -> (Vec<LabelledPose>, &[LabelledPose]) {
+    let first = samples.min(poses.len());
+    let test_end = samples.saturating_add(test).min(poses.len());
+    let mut train = poses[..first].to_vec();
+    train.extend_from_slice(&poses[test_end..]);
+    (train, &poses[first..test_end])
 }
 
 /// A labelled pose as stored in the resumable file.
@@ -1061,7 +1081,7 @@ pub fn run(args: Args) -> Result<()> {
             });
             continue;
         }
-        let total = (args.samples + args.test) as u64;
+        let total = (args.samples + args.test + args.extra_samples) as u64;
         let t0 = Instant::now();
         let poses = label_range(
             name,
@@ -1078,7 +1098,8 @@ pub fn run(args: Args) -> Result<()> {
             100.0 * poses.iter().filter(|p| p.feasible).count() as f64 / poses.len().max(1) as f64,
             t0.elapsed().as_secs_f64()
         );
-        let (train_poses, test_poses) = poses.split_at(args.samples.min(poses.len()));
+        let (train_poses, test_poses) = split_poses(&poses, args.samples, args.test);
+        let (train_poses, test_poses) = (train_poses.as_slice(), test_poses);
         if args.relabel_check > 0 {
             relabel_check(
                 name,
@@ -1192,6 +1213,7 @@ mod tests {
             robot: "indy7".into(),
             samples: 0,
             test: 0,
+            extra_samples: 0,
             seed: 1,
             out: None,
             data_dir: None,
@@ -1342,6 +1364,27 @@ mod tests {
         args.holdout = 1200;
         assert!(holdout_stage("t", enc, 1.0, &x, &data.labels, &fine, &base, &args).is_err());
         Ok(())
+    }
+
+    #[test]
+    fn extra_samples_train_and_leave_the_test_set_alone() {
+        let poses: Vec<LabelledPose> = (0..10)
+            .map(|i| LabelledPose {
+                pose: Pose::translation(f64::from(i), 0.0, 0.0),
+                feasible: i % 2 == 0,
+            })
+            .collect();
+        let x = |p: &[LabelledPose]| -> Vec<f64> {
+            p.iter().map(|l| l.pose.translation.vector.x).collect()
+        };
+        let (train, test) = split_poses(&poses, 4, 2);
+        assert_eq!(x(&train), vec![0.0, 1.0, 2.0, 3.0, 6.0, 7.0, 8.0, 9.0]);
+        assert_eq!(x(test), vec![4.0, 5.0]);
+        let (train, test) = split_poses(&poses[..6], 4, 2);
+        assert_eq!(x(&train), vec![0.0, 1.0, 2.0, 3.0]);
+        assert_eq!(x(test), vec![4.0, 5.0]);
+        let (train, test) = split_poses(&poses[..3], 4, 2);
+        assert_eq!((train.len(), test.len()), (3, 0));
     }
 
     #[test]
