@@ -664,6 +664,10 @@ struct Scratch {
     boxes: Vec<PlacedBoxStore>,
     box_gen: Vec<u64>,
     generation: u64,
+    /// An upper bound below this proves its lane in collision: the batch stops
+    /// (`-inf`: never), and `invalid` says so.
+    early: f32,
+    invalid: bool,
     /// Per bound: the cap (what the pieces need) and the lower bounds found.
     caps: Vec<f32>,
     lo: Vec<V>,
@@ -1057,6 +1061,7 @@ impl BatchChecker {
             s.caps.fill(f32::INFINITY);
             s.active.clear();
             s.active.resize(self.num_bounds().div_ceil(64), u64::MAX);
+            s.early = f32::NEG_INFINITY;
             self.eval(s);
             let nl = self.links.len();
             let fold = |v: &[V]| {
@@ -1172,49 +1177,21 @@ impl BatchChecker {
             s.lc[li] = arr3(|k| add(c[k], s.pos[l.link][k]));
         }
         let mut up = splat(f32::INFINITY);
-        // the environment, link by link
-        for (li, l) in self.links.iter().enumerate() {
+        // the environment, link by link from the tip (where collisions are likeliest;
+        // the batch stops at the first lane proven in collision)
+        s.invalid = false;
+        for (li, l) in self.links.iter().enumerate().rev() {
             // a sphere's bound is kept where it is beyond what the piece needs (`cap`)
             // or beyond the best so far; only closer ones are looked into
             let cap = splat(s.caps[li]);
             let mut best = splat(f32::INFINITY);
             if l.moving && bit(&s.active, li) {
-                for (e, (ec, er)) in self.env.iter().zip(&self.env_ball) {
-                    let thr = vmin(best, cap);
-                    let d = sub(norm3(&sub3s(&s.lc[li], ec)), splat(l.radius + er));
-                    if all_ge(d, thr) {
-                        best = vmin(best, d);
-                        continue;
-                    }
-                    let d = sub(e.dist(&s.lc[li]), splat(l.radius));
-                    if all_ge(d, thr) {
-                        best = vmin(best, d);
-                        continue;
-                    }
-                    let exact = e.exact();
-                    for p in l.p0..l.p1 {
-                        let part = &self.parts[p];
-                        let pc = self.part_center(s, p, l.link);
-                        let d = sub(e.dist(&pc), splat(part.radius));
-                        if all_ge(d, vmin(best, cap)) {
-                            best = vmin(best, d);
-                            continue;
-                        }
-                        if let Some(bi) = part.boxed {
-                            let b = self.placed_box(s, bi, l.link);
-                            let (lo, u) = box_env(&b, e);
-                            best = vmin(best, lo);
-                            up = vmin(up, u);
-                            continue;
-                        }
-                        self.place_spheres(s, p, l.link, generation);
-                        for k in part.s0..part.s1 {
-                            let d = e.dist(&s.sc[k]);
-                            best = vmin(best, sub(d, splat(self.sphere_r[k])));
-                            if exact {
-                                up = vmin(up, sub(d, splat(self.sphere_in[k])));
-                            }
-                        }
+                for ei in 0..self.env.len() {
+                    self.link_env(s, li, ei, cap, &mut best, &mut up, generation);
+                    if !all_ge(up, splat(s.early)) {
+                        s.up = up;
+                        s.invalid = true;
+                        return;
                     }
                 }
             }
@@ -1298,6 +1275,59 @@ impl BatchChecker {
             s.lo[b] = best;
         }
         s.up = up;
+    }
+
+    /// Link `li` against environment item `ei`: lowers `best` (lower bounds, looked
+    /// into only where below `cap` and `best`) and `up` (upper bounds).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn link_env(
+        &self,
+        s: &mut Scratch,
+        li: usize,
+        ei: usize,
+        cap: V,
+        best: &mut V,
+        up: &mut V,
+        generation: u64,
+    ) {
+        let (l, e, (ec, er)) = (&self.links[li], &self.env[ei], &self.env_ball[ei]);
+        let thr = vmin(*best, cap);
+        let d = sub(norm3(&sub3s(&s.lc[li], ec)), splat(l.radius + er));
+        if all_ge(d, thr) {
+            *best = vmin(*best, d);
+            return;
+        }
+        let d = sub(e.dist(&s.lc[li]), splat(l.radius));
+        if all_ge(d, thr) {
+            *best = vmin(*best, d);
+            return;
+        }
+        let exact = e.exact();
+        for p in l.p0..l.p1 {
+            let part = &self.parts[p];
+            let pc = self.part_center(s, p, l.link);
+            let d = sub(e.dist(&pc), splat(part.radius));
+            if all_ge(d, vmin(*best, cap)) {
+                *best = vmin(*best, d);
+                continue;
+            }
+            if let Some(bi) = part.boxed {
+                let b = self.placed_box(s, bi, l.link);
+                let (lo, u) = box_env(&b, e);
+                *best = vmin(*best, lo);
+                *up = vmin(*up, u);
+                continue;
+            }
+            self.place_spheres(s, p, l.link, generation);
+            for k in part.s0..part.s1 {
+                let d = e.dist(&s.sc[k]);
+                *best = vmin(*best, sub(d, splat(self.sphere_r[k])));
+                if exact {
+                    *up = vmin(*up, sub(d, splat(self.sphere_in[k])));
+                }
+            }
+        }
     }
 
     /// A point of link `link`'s frame placed in every lane.
@@ -1404,8 +1434,12 @@ impl BatchChecker {
             }
             s.q[j] = v;
         }
+        s.early = (self.padding - 2.0 * BATCH_EPSILON) as f32;
         self.eval(s);
         self.counts.bounded.fetch_add(ts.len() as u64, Relaxed);
+        if s.invalid {
+            return false;
+        }
         let nb = self.num_bounds();
         let stop = self.padding + FAST_PATH_EPSILON;
         for (i, &t) in ts.iter().enumerate() {
