@@ -1447,15 +1447,20 @@ impl BatchChecker {
                 return false;
             }
             let start = s.arena.len();
+            s.arena.resize(start + nb, f64::INFINITY);
             let mut clear = true;
-            for k in 0..nb {
-                let lo = if bit(&s.active, k) {
-                    f64::from(s.lo[k][i]) - BATCH_EPSILON
-                } else {
-                    f64::INFINITY
-                };
-                clear &= lo > stop;
-                s.arena.push(lo);
+            for (wi, &word) in s.active.iter().enumerate() {
+                let mut bits = word;
+                while bits != 0 {
+                    let k = wi * 64 + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    if k >= nb {
+                        break;
+                    }
+                    let lo = f64::from(s.lo[k][i]) - BATCH_EPSILON;
+                    clear &= lo > stop;
+                    s.arena[start + k] = lo;
+                }
             }
             s.ts.push(t);
             s.stepped.push(false);
