@@ -17,12 +17,19 @@
 //!   distance as well;
 //! - **The environment** is exact: signed distances from a point to a sphere, box,
 //!   capsule or cylinder in closed form (a convex hull: its bounding sphere, lower
-//!   bounds only). An arm box against a sphere is exact; against a box, capsule or
-//!   cylinder it is the separating-axis lower bound over the six face normals (the
-//!   capsule or cylinder in its bounding box);
-//! - **Culling:** a link's sphere first, then each primitive's, then the primitive's
-//!   spheres, each level skipped when every lane is already beyond what the piece of
-//!   segment needs (half its travel).
+//!   bounds only). An arm box against a sphere is exact; against a box it is the
+//!   separating-axis lower bound over the fifteen face and edge axes, against a
+//!   capsule or cylinder the better of that bound for its bounding box and for its
+//!   axis segment less its radius;
+//! - **Self pairs:** capsule against capsule (a cylinder inside its capsule) by the
+//!   distance of their segments, a box against spheres exactly, otherwise spheres;
+//! - **Culling:** an environment item's bounding sphere and a link's sphere first,
+//!   then the item against the link's sphere, each primitive's, the primitive's
+//!   spheres; a level is skipped when every lane is already beyond what the piece of
+//!   segment needs (half its travel, at most [`MAX_CAP`]) or beyond the best bound so
+//!   far, and its bound is kept. Links are taken from the tip, and a batch stops at
+//!   the first lane an upper bound proves in collision (most of a planner's extensions
+//!   fail).
 //!
 //! f32 rounding is covered by [`BATCH_EPSILON`]: every lower bound is lowered and every
 //! upper bound raised by it. A state is valid when every lower bound exceeds the
@@ -35,7 +42,9 @@
 //! its points can move over the piece), but sampled as a rake: the first batch puts
 //! eight states evenly on the segment, and a piece that is not certified gets as many
 //! evenly spaced states as its end bounds suggest (up to seven), gathered with the
-//! other pieces of its level into batches of eight.
+//! other pieces of its level into batches of eight. A piece carries the bounds it has
+//! yet to certify, and a batch computes only those of its pieces: once a link (or a
+//! link pair) is certified on a piece, no state inside it computes that bound again.
 
 use crate::checker::{ArmChecker, group_pairs};
 use crate::clearance::Clearance;
@@ -709,10 +718,9 @@ fn with_scratch<R>(f: impl FnOnce(&mut Scratch) -> R) -> R {
     })
 }
 
-/// The most clearance a bound is computed to (m): what lies farther from a link is
-/// culled by the link's sphere. Pieces longer than twice this need splitting anyway
-/// unless the bounds are larger.
-const MAX_CAP: f64 = 0.05;
+/// The most clearance a bound is looked into for (m): what lies farther from a link
+/// keeps the bound of its culling sphere.
+pub const MAX_CAP: f64 = 0.05;
 
 /// Shortest piece of a segment (fraction of it) the certification splits down to.
 const MIN_PIECE: f64 = 1.0 / (1u64 << 40) as f64;
