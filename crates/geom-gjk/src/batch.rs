@@ -47,7 +47,7 @@
 //! link pair) is certified on a piece, no state inside it computes that bound again.
 
 use crate::checker::{ArmChecker, group_pairs};
-use crate::clearance::Clearance;
+use crate::clearance::{Clearance, Counts, travel_coefficients};
 use crate::collider::{FAST_PATH_EPSILON, spaced_cover};
 use crate::{Error, Result};
 use std::cell::RefCell;
@@ -792,13 +792,6 @@ pub struct BatchChecker {
     counts: Arc<Counts>,
 }
 
-/// How many states have been bounded and how many went to the exact check.
-#[derive(Debug, Default)]
-struct Counts {
-    bounded: std::sync::atomic::AtomicU64,
-    exact: std::sync::atomic::AtomicU64,
-}
-
 impl std::fmt::Debug for BatchChecker {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("BatchChecker")
@@ -994,27 +987,12 @@ impl BatchChecker {
             .map(|&(i, k)| (part_of[i as usize] as u32, part_of[k as usize] as u32))
             .collect();
         let (self_pairs, link_pairs) = group_pairs(&pairs, |p| part_link[p as usize] as u32);
-        let link_coef = |li: usize, j: usize| -> f64 {
-            match model.chain_distance(j, links[li].link) {
-                None => 0.0,
-                Some(_) if model.is_prismatic(j) => 1.0,
-                Some(d) => d + extent[li],
-            }
-        };
-        let mut coef = Vec::with_capacity((links.len() + link_pairs.len()) * dof);
-        for li in 0..links.len() {
-            coef.extend((0..dof).map(|j| link_coef(li, j)));
-        }
-        for &(la, lb, _, _) in &link_pairs {
-            coef.extend((0..dof).map(|j| {
-                let (ca, cb) = (link_coef(la as usize, j), link_coef(lb as usize, j));
-                match (ca > 0.0, cb > 0.0) {
-                    (true, false) => ca,
-                    (false, true) => cb,
-                    _ => 0.0,
-                }
-            }));
-        }
+        let links_extent: Vec<(usize, f64)> = links
+            .iter()
+            .zip(&extent)
+            .map(|(l, e)| (l.link, *e))
+            .collect();
+        let coef = travel_coefficients(model, &links_extent, &link_pairs);
         Ok(Self {
             dof,
             fk,
@@ -1040,11 +1018,7 @@ impl BatchChecker {
     /// How many states it has bounded, and how many of them went to the exact check,
     /// since it was built (all threads and clones together).
     pub fn states_checked(&self) -> (u64, u64) {
-        use std::sync::atomic::Ordering::Relaxed;
-        (
-            self.counts.bounded.load(Relaxed),
-            self.counts.exact.load(Relaxed),
-        )
+        self.counts.get()
     }
 
     /// Lower bounds of the distance at `q` from the arm to the environment and

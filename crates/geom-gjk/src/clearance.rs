@@ -368,6 +368,43 @@ fn with_scratch<R>(f: impl FnOnce(&mut Scratch) -> R) -> R {
     })
 }
 
+/// Per bound (one per link against the environment, then one per link pair), per joint
+/// (row-major): how far a unit motion of the joint can move the bound's points, for
+/// links given as `(link index, largest distance of a point from the link origin)`
+/// and pairs as `(link a, link b, ..)` into them. A joint that moves both links of a
+/// pair moves them rigidly together (0).
+pub(crate) fn travel_coefficients(
+    model: &crate::RobotCollider,
+    links: &[(usize, f64)],
+    link_pairs: &[(u32, u32, u32, u32)],
+) -> Vec<f64> {
+    let dof = model.dof();
+    // how far joint j can move a point of link l (0: it does not move it)
+    let link_coef = |&(link, extent): &(usize, f64), j: usize| -> f64 {
+        match model.chain_distance(j, link) {
+            None => 0.0,
+            Some(_) if model.is_prismatic(j) => 1.0,
+            Some(d) => d + extent,
+        }
+    };
+    let mut coef = Vec::with_capacity((links.len() + link_pairs.len()) * dof);
+    for l in links {
+        coef.extend((0..dof).map(|j| link_coef(l, j)));
+    }
+    for &(ga, gb, _, _) in link_pairs {
+        let (la, lb) = (&links[ga as usize], &links[gb as usize]);
+        coef.extend((0..dof).map(|j| {
+            let (ca, cb) = (link_coef(la, j), link_coef(lb, j));
+            match (ca > 0.0, cb > 0.0) {
+                (true, false) => ca,
+                (false, true) => cb,
+                _ => 0.0,
+            }
+        }));
+    }
+    coef
+}
+
 /// Shortest piece of a segment (fraction of it) the certification splits down to.
 const MIN_PIECE: f64 = 1.0 / (1u64 << 40) as f64;
 
@@ -445,11 +482,11 @@ pub struct ClearanceChecker {
     counts: Counts,
 }
 
-/// How many states a [`ClearanceChecker`] has bounded and checked exactly.
+/// How many states a checker has bounded and checked exactly.
 #[derive(Debug, Default)]
-struct Counts {
-    bounded: std::sync::atomic::AtomicU64,
-    exact: std::sync::atomic::AtomicU64,
+pub(crate) struct Counts {
+    pub(crate) bounded: std::sync::atomic::AtomicU64,
+    pub(crate) exact: std::sync::atomic::AtomicU64,
 }
 
 impl Clone for Counts {
@@ -463,7 +500,7 @@ impl Clone for Counts {
 }
 
 impl Counts {
-    fn get(&self) -> (u64, u64) {
+    pub(crate) fn get(&self) -> (u64, u64) {
         use std::sync::atomic::Ordering::Relaxed;
         (self.bounded.load(Relaxed), self.exact.load(Relaxed))
     }
@@ -494,7 +531,6 @@ impl ClearanceChecker {
     pub fn from_checker(checker: &ArmChecker) -> Self {
         let model = checker.robot();
         let kin = Arc::clone(model.kinematics());
-        let dof = kin.dof();
         let parts = checker.parts_view();
         let mut by_link: Vec<usize> = parts.iter().map(|p| p.0).collect();
         by_link.sort_unstable();
@@ -592,34 +628,16 @@ impl ClearanceChecker {
             .collect();
         let (self_pairs, link_pairs) =
             group_pairs(checker.self_pairs_view(), |i| part_cover[i as usize]);
-        // How far joint j can move a point of link cover l (0: it does not move it).
-        let link_coef = |l: &LinkCover, j: usize| -> f64 {
-            match model.chain_distance(j, l.link) {
-                None => 0.0,
-                Some(_) if model.is_prismatic(j) => 1.0,
-                Some(d) => {
-                    d + (l.start..l.end)
-                        .map(|k| sphere_local[k].norm() + sphere_r[k])
-                        .fold(0.0, f64::max)
-                }
-            }
-        };
-        let mut coef = Vec::with_capacity((links.len() + link_pairs.len()) * dof);
-        for l in &links {
-            coef.extend((0..dof).map(|j| link_coef(l, j)));
-        }
-        // A joint that moves both links of a pair moves them rigidly together.
-        for &(ga, gb, _, _) in &link_pairs {
-            let (la, lb) = (&links[ga as usize], &links[gb as usize]);
-            coef.extend((0..dof).map(|j| {
-                let (ca, cb) = (link_coef(la, j), link_coef(lb, j));
-                match (ca > 0.0, cb > 0.0) {
-                    (true, false) => ca,
-                    (false, true) => cb,
-                    _ => 0.0,
-                }
-            }));
-        }
+        let links_extent: Vec<(usize, f64)> = links
+            .iter()
+            .map(|l| {
+                let extent = (l.start..l.end)
+                    .map(|k| sphere_local[k].norm() + sphere_r[k])
+                    .fold(0.0, f64::max);
+                (l.link, extent)
+            })
+            .collect();
+        let coef = travel_coefficients(model, &links_extent, &link_pairs);
         Self {
             kin,
             links,

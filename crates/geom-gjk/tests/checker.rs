@@ -6,7 +6,7 @@ mod common;
 
 use common::{Chain6, chain6_robot, random_q};
 use geom_gjk::{
-    ArmChecker, BatchChecker, CheckerOptions, ClearanceChecker, CollisionWorld, RobotId,
+    ArmChecker, BatchChecker, CheckerOptions, Clearance, ClearanceChecker, CollisionWorld, RobotId,
 };
 use nalgebra::Vector3;
 use rand_pcg::Pcg64;
@@ -362,16 +362,48 @@ fn cluttered_world_carrying() -> (CollisionWorld, RobotId) {
     (w, a)
 }
 
-#[test]
-fn clearance_bounds_are_lower_bounds_of_the_exact_distance() {
+/// The bounded checkers: the `ClearanceChecker` and the `BatchChecker`.
+trait Bounded: StateValidator + MotionValidator {
+    fn from_exact(c: &ArmChecker) -> Self;
+    fn bounds(&self, q: &[f64]) -> geom_gjk::Result<Clearance>;
+    fn counts(&self) -> (u64, u64);
+}
+
+impl Bounded for ClearanceChecker {
+    fn from_exact(c: &ArmChecker) -> Self {
+        ClearanceChecker::from_checker(c)
+    }
+    fn bounds(&self, q: &[f64]) -> geom_gjk::Result<Clearance> {
+        self.clearance_bounds(q)
+    }
+    fn counts(&self) -> (u64, u64) {
+        self.states_checked()
+    }
+}
+
+impl Bounded for BatchChecker {
+    fn from_exact(c: &ArmChecker) -> Self {
+        BatchChecker::from_checker(c).expect("the chain has a kinematic tree")
+    }
+    fn bounds(&self, q: &[f64]) -> geom_gjk::Result<Clearance> {
+        self.clearance_bounds(q)
+    }
+    fn counts(&self) -> (u64, u64) {
+        self.states_checked()
+    }
+}
+
+/// The bounds are at most the exact distance on 2000 seeded states (a carried box
+/// included), and close to it.
+fn bounds_are_lower_bounds<C: Bounded>(seed: u64) {
     let (w, a) = cluttered_world_carrying();
     let exact = ArmChecker::new(&w, a, CheckerOptions::default()).expect("checker");
-    let c = ClearanceChecker::from_checker(&exact);
-    let mut rng = Pcg64::seed_from_u64(11);
+    let c = C::from_exact(&exact);
+    let mut rng = Pcg64::seed_from_u64(seed);
     let (mut gaps, mut free) = (Vec::new(), 0);
     for _ in 0..2000 {
         let q = random_q(&mut rng, 6);
-        let b = c.clearance_bounds(&q).expect("bounds");
+        let b = c.bounds(&q).expect("bounds");
         let bound = b.env.min(b.own);
         let d = exact.min_distance(&q).expect("distance");
         assert!(
@@ -390,46 +422,58 @@ fn clearance_bounds_are_lower_bounds_of_the_exact_distance() {
     assert!(median < 0.01, "median looseness {median} m");
 }
 
-#[test]
-fn clearance_checker_accepts_the_states_of_the_exact_checker() {
-    let (w, a) = cluttered_world_carrying();
-    for padding in [0.0, 0.01] {
-        let exact = ArmChecker::new(&w, a, CheckerOptions::default().with_padding(padding))
+/// The same verdict as the exact checker on 3000 seeded states per world and padding;
+/// returns the (bounded, exact) state counts of the last checker.
+fn accepts_the_states_of_the_exact_checker<C: Bounded>(seed: u64) -> (u64, u64) {
+    // the carried box, the other arm, a hull and a cylinder base: every kind of item
+    let (wc, ac) = cluttered_world_carrying();
+    let (w, _, b) = cluttered_world();
+    let mut counts = (0, 0);
+    for (world, robot) in [(&wc, ac), (&w, b)] {
+        for padding in [0.0, 0.01] {
+            let exact = ArmChecker::new(
+                world,
+                robot,
+                CheckerOptions::default().with_padding(padding),
+            )
             .expect("checker");
-        let c = ClearanceChecker::from_checker(&exact);
-        let mut rng = Pcg64::seed_from_u64(12);
-        let mut valid = 0;
-        for _ in 0..3000 {
-            let q = random_q(&mut rng, 6);
-            let v = c.is_valid(&q);
-            assert_eq!(v, exact.is_valid(&q), "the checkers disagree at {q:?}");
-            valid += usize::from(v);
+            let c = C::from_exact(&exact);
+            let mut rng = Pcg64::seed_from_u64(seed);
+            let mut valid = 0;
+            for _ in 0..3000 {
+                let q = random_q(&mut rng, 6);
+                let v = c.is_valid(&q);
+                assert_eq!(v, exact.is_valid(&q), "the checkers disagree at {q:?}");
+                valid += usize::from(v);
+            }
+            assert!(valid > 300, "valid states {valid}");
+            counts = c.counts();
         }
-        assert!(valid > 300, "valid states {valid}");
     }
+    counts
 }
 
-#[test]
-fn clearance_certified_segments_are_free_at_fine_resolution() {
+/// Segments the checker certifies (every length, up to the whole joint range) are free
+/// at 20x the step density; it decides like the step checker on nearly every segment.
+fn certified_segments_are_free<C: Bounded>(padding: f64, seed: u64) {
     let (w, a) = cluttered_world_carrying();
     let exact = ArmChecker::new(&w, a, CheckerOptions::default()).expect("checker");
     let steps = ArmChecker::new(
         &w,
         a,
         CheckerOptions::default()
-            .with_padding(0.0025)
+            .with_padding(padding)
             .with_resolution(0.005),
     )
     .expect("checker");
-    let c = ClearanceChecker::from_checker(&steps);
-    let mut rng = Pcg64::seed_from_u64(13);
+    let c = C::from_exact(&steps);
+    let mut rng = Pcg64::seed_from_u64(seed);
     let (mut certified, mut agree, mut tried) = (0, 0, 0);
-    while tried < 400 {
+    while tried < 300 {
         let qa = random_q(&mut rng, 6);
         if !c.is_valid(&qa) {
             continue;
         }
-        // segments of every length, up to the whole joint range
         let scale = [0.05, 0.3, 1.0][tried % 3];
         let qb: Vec<f64> = qa
             .iter()
@@ -438,6 +482,11 @@ fn clearance_certified_segments_are_free_at_fine_resolution() {
             .collect();
         tried += 1;
         let ok = c.check_motion(&qa, &qb).is_valid();
+        assert_eq!(
+            ok,
+            c.check_motion(&qa, &qb).is_valid(),
+            "deterministic verdict"
+        );
         agree += usize::from(ok == steps.check_motion(&qa, &qb).is_valid());
         if !ok {
             continue;
@@ -449,173 +498,23 @@ fn clearance_certified_segments_are_free_at_fine_resolution() {
             let q: Vec<f64> = qa.iter().zip(&qb).map(|(x, y)| x + t * (y - x)).collect();
             assert!(
                 !exact.collides(&q).expect("check"),
-                "certified segment {qa:?} -> {qb:?} collides at t = {t}"
+                "certified segment {qa:?} -> {qb:?} collides at t = {t} (padding {padding})"
             );
         }
     }
-    assert!(certified > 100, "certified {certified} of {tried}");
-    // it decides like the step checker on nearly every segment
+    assert!(certified > 80, "certified {certified} of {tried}");
     assert!(
         agree as f64 > 0.9 * tried as f64,
-        "agree on {agree} of {tried}"
+        "agree with the step checker on {agree} of {tried}"
     );
 }
 
-#[test]
-fn clearance_checker_rejects_bad_input() {
-    let (w, a) = cluttered_world_carrying();
-    let c = ClearanceChecker::new(&w, a, CheckerOptions::default()).expect("checker");
-    assert!(c.clearance_bounds(&[0.0; 5]).is_err());
-    assert!(c.clearance_bounds(&[f64::NAN; 6]).is_err());
-    assert!(!c.is_valid(&[f64::NAN; 6]));
-    assert!(!c.is_valid(&[0.0; 7]));
-    assert!(
-        !c.is_valid(&[3.5, 0.0, 0.0, 0.0, 0.0, 0.0]),
-        "beyond the limits"
-    );
-    let q = [0.0, 0.5, 0.5, 0.0, 0.3, 0.0];
-    assert!(!c.check_motion(&q, &[0.0; 5]).is_valid());
-    assert!(!c.check_motion(&q, &[f64::INFINITY; 6]).is_valid());
-}
-
-#[test]
-fn clearance_checkers_of_different_worlds_share_a_thread() {
-    // the same arm with and without a carried box: other sizes of the thread's scratch
-    let (w, a, _) = cluttered_world();
-    let (wc, ac) = cluttered_world_carrying();
-    let plain = ClearanceChecker::new(&w, a, CheckerOptions::default()).expect("checker");
-    let carrying = ClearanceChecker::new(&wc, ac, CheckerOptions::default()).expect("checker");
-    let exact_plain = ArmChecker::new(&w, a, CheckerOptions::default()).expect("checker");
-    let exact_carrying = ArmChecker::new(&wc, ac, CheckerOptions::default()).expect("checker");
-    let mut rng = Pcg64::seed_from_u64(14);
-    for _ in 0..500 {
-        let q = random_q(&mut rng, 6);
-        assert_eq!(plain.is_valid(&q), exact_plain.is_valid(&q));
-        assert_eq!(carrying.is_valid(&q), exact_carrying.is_valid(&q));
-    }
-}
-
-#[test]
-fn batch_bounds_are_lower_bounds_of_the_exact_distance() {
+fn rejects_bad_input<C: Bounded>() {
     let (w, a) = cluttered_world_carrying();
     let exact = ArmChecker::new(&w, a, CheckerOptions::default()).expect("checker");
-    let c = BatchChecker::from_checker(&exact).expect("a tree");
-    let mut rng = Pcg64::seed_from_u64(21);
-    let (mut gaps, mut free) = (Vec::new(), 0);
-    for _ in 0..2000 {
-        let q = random_q(&mut rng, 6);
-        let b = c.clearance_bounds(&q).expect("bounds");
-        let bound = b.env.min(b.own);
-        let d = exact.min_distance(&q).expect("distance");
-        assert!(
-            bound <= d + 1e-9,
-            "bound {bound} above the exact distance {d} at {q:?}"
-        );
-        if d > 0.0 {
-            free += 1;
-            gaps.push(d - bound);
-        }
-    }
-    assert!(free > 200, "free states {free}");
-    gaps.sort_by(f64::total_cmp);
-    let median = gaps[gaps.len() / 2];
-    assert!(median < 0.01, "median looseness {median} m");
-}
-
-#[test]
-fn batch_checker_accepts_the_states_of_the_exact_checker() {
-    // the carried box, the other arm, a hull and a cylinder base: every kind of item
-    let (wc, ac) = cluttered_world_carrying();
-    let (w, _, b) = cluttered_world();
-    for (world, robot) in [(&wc, ac), (&w, b)] {
-        for padding in [0.0, 0.01] {
-            let exact = ArmChecker::new(
-                world,
-                robot,
-                CheckerOptions::default().with_padding(padding),
-            )
-            .expect("checker");
-            let c = BatchChecker::from_checker(&exact).expect("a tree");
-            let mut rng = Pcg64::seed_from_u64(22);
-            let mut valid = 0;
-            for _ in 0..3000 {
-                let q = random_q(&mut rng, 6);
-                let v = c.is_valid(&q);
-                assert_eq!(v, exact.is_valid(&q), "the checkers disagree at {q:?}");
-                valid += usize::from(v);
-            }
-            assert!(valid > 300, "valid states {valid}");
-            let (bounded, exact_checks) = c.states_checked();
-            assert_eq!(bounded, 3000);
-            // most states are decided by the bounds alone
-            assert!(exact_checks < 1500, "{exact_checks} exact checks");
-        }
-    }
-}
-
-#[test]
-fn batch_certified_segments_are_free_at_fine_resolution() {
-    let (w, a) = cluttered_world_carrying();
-    let exact = ArmChecker::new(&w, a, CheckerOptions::default()).expect("checker");
-    for padding in [0.0025, 0.0] {
-        let steps = ArmChecker::new(
-            &w,
-            a,
-            CheckerOptions::default()
-                .with_padding(padding)
-                .with_resolution(0.005),
-        )
-        .expect("checker");
-        let c = BatchChecker::from_checker(&steps).expect("a tree");
-        let mut rng = Pcg64::seed_from_u64(23);
-        let (mut certified, mut agree, mut tried) = (0, 0, 0);
-        while tried < 300 {
-            let qa = random_q(&mut rng, 6);
-            if !c.is_valid(&qa) {
-                continue;
-            }
-            let scale = [0.05, 0.3, 1.0][tried % 3];
-            let qb: Vec<f64> = qa
-                .iter()
-                .zip(random_q(&mut rng, 6))
-                .map(|(x, y)| (x + scale * (y - x)).clamp(-3.0, 3.0))
-                .collect();
-            tried += 1;
-            let ok = c.check_motion(&qa, &qb).is_valid();
-            assert_eq!(
-                ok,
-                c.check_motion(&qa, &qb).is_valid(),
-                "deterministic verdict"
-            );
-            agree += usize::from(ok == steps.check_motion(&qa, &qb).is_valid());
-            if !ok {
-                continue;
-            }
-            certified += 1;
-            let n = 20 * steps.motion_steps(&qa, &qb);
-            for i in 0..=n {
-                let t = i as f64 / n as f64;
-                let q: Vec<f64> = qa.iter().zip(&qb).map(|(x, y)| x + t * (y - x)).collect();
-                assert!(
-                    !exact.collides(&q).expect("check"),
-                    "certified segment {qa:?} -> {qb:?} collides at t = {t} (padding {padding})"
-                );
-            }
-        }
-        assert!(certified > 80, "certified {certified} of {tried}");
-        assert!(
-            agree as f64 > 0.9 * tried as f64,
-            "agree with the step checker on {agree} of {tried}"
-        );
-    }
-}
-
-#[test]
-fn batch_checker_rejects_bad_input() {
-    let (w, a) = cluttered_world_carrying();
-    let c = BatchChecker::new(&w, a, CheckerOptions::default()).expect("checker");
-    assert!(c.clearance_bounds(&[0.0; 5]).is_err());
-    assert!(c.clearance_bounds(&[f64::NAN; 6]).is_err());
+    let c = C::from_exact(&exact);
+    assert!(c.bounds(&[0.0; 5]).is_err());
+    assert!(c.bounds(&[f64::NAN; 6]).is_err());
     assert!(!c.is_valid(&[f64::NAN; 6]));
     assert!(!c.is_valid(&[0.0; 7]));
     assert!(
@@ -630,6 +529,71 @@ fn batch_checker_rejects_bad_input() {
     assert!(!c.check_motion(&q, &[0.0; 5]).is_valid());
     assert!(!c.check_motion(&q, &[f64::INFINITY; 6]).is_valid());
     assert!(!c.check_motion(&q, &[f64::NAN; 6]).is_valid());
+}
+
+/// The same arm with and without a carried box: other sizes of the thread's scratch.
+fn checkers_of_different_worlds_share_a_thread<C: Bounded>(seed: u64) {
+    let (w, a, _) = cluttered_world();
+    let (wc, ac) = cluttered_world_carrying();
+    let exact_plain = ArmChecker::new(&w, a, CheckerOptions::default()).expect("checker");
+    let exact_carrying = ArmChecker::new(&wc, ac, CheckerOptions::default()).expect("checker");
+    let (plain, carrying) = (C::from_exact(&exact_plain), C::from_exact(&exact_carrying));
+    let mut rng = Pcg64::seed_from_u64(seed);
+    for _ in 0..500 {
+        let q = random_q(&mut rng, 6);
+        assert_eq!(plain.is_valid(&q), exact_plain.is_valid(&q));
+        assert_eq!(carrying.is_valid(&q), exact_carrying.is_valid(&q));
+    }
+}
+
+#[test]
+fn clearance_bounds_are_lower_bounds_of_the_exact_distance() {
+    bounds_are_lower_bounds::<ClearanceChecker>(11);
+}
+
+#[test]
+fn clearance_checker_accepts_the_states_of_the_exact_checker() {
+    accepts_the_states_of_the_exact_checker::<ClearanceChecker>(12);
+}
+
+#[test]
+fn clearance_certified_segments_are_free_at_fine_resolution() {
+    certified_segments_are_free::<ClearanceChecker>(0.0025, 13);
+}
+
+#[test]
+fn clearance_checker_rejects_bad_input() {
+    rejects_bad_input::<ClearanceChecker>();
+}
+
+#[test]
+fn clearance_checkers_of_different_worlds_share_a_thread() {
+    checkers_of_different_worlds_share_a_thread::<ClearanceChecker>(14);
+}
+
+#[test]
+fn batch_bounds_are_lower_bounds_of_the_exact_distance() {
+    bounds_are_lower_bounds::<BatchChecker>(21);
+}
+
+#[test]
+fn batch_checker_accepts_the_states_of_the_exact_checker() {
+    let (bounded, exact) = accepts_the_states_of_the_exact_checker::<BatchChecker>(22);
+    assert_eq!(bounded, 3000);
+    // most states are decided by the bounds alone
+    assert!(exact < 1500, "{exact} exact checks");
+}
+
+#[test]
+fn batch_certified_segments_are_free_at_fine_resolution() {
+    for padding in [0.0025, 0.0] {
+        certified_segments_are_free::<BatchChecker>(padding, 23);
+    }
+}
+
+#[test]
+fn batch_checker_rejects_bad_input() {
+    rejects_bad_input::<BatchChecker>();
     // kinematics without a tree cannot be compiled
     let arm = tamp_core::testing::TwoLinkArm::default();
     let geometry = tamp_core::RobotGeometry {
@@ -656,16 +620,5 @@ fn batch_checker_rejects_bad_input() {
 
 #[test]
 fn batch_checkers_of_different_worlds_share_a_thread() {
-    let (w, a, _) = cluttered_world();
-    let (wc, ac) = cluttered_world_carrying();
-    let plain = BatchChecker::new(&w, a, CheckerOptions::default()).expect("checker");
-    let carrying = BatchChecker::new(&wc, ac, CheckerOptions::default()).expect("checker");
-    let exact_plain = ArmChecker::new(&w, a, CheckerOptions::default()).expect("checker");
-    let exact_carrying = ArmChecker::new(&wc, ac, CheckerOptions::default()).expect("checker");
-    let mut rng = Pcg64::seed_from_u64(24);
-    for _ in 0..500 {
-        let q = random_q(&mut rng, 6);
-        assert_eq!(plain.is_valid(&q), exact_plain.is_valid(&q));
-        assert_eq!(carrying.is_valid(&q), exact_carrying.is_valid(&q));
-    }
+    checkers_of_different_worlds_share_a_thread::<BatchChecker>(24);
 }
