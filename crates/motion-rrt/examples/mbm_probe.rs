@@ -1,4 +1,6 @@
-//! Probe of the validator costs on one MotionBenchMaker problem (development aid):
+//! Probe of the validator costs on one MotionBenchMaker problem (development aid): the
+//! exact, clearance and batch checkers timed on its start state, along its start-goal
+//! segment and on the segment, and their agreement on random states:
 //! `cargo run --release -p motion-rrt --example mbm_probe -- FILE INDEX`.
 
 use geom_gjk::{CollisionWorld, RobotCollider};
@@ -87,108 +89,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     println!("reach {:?}", checker.joint_reach());
     println!("steps start->goal {}", checker.motion_steps(&start, &goal));
-    let t0 = Instant::now();
-    let mut n = 0;
-    for _ in 0..10000 {
-        n += usize::from(checker.is_valid(&start));
-    }
-    println!(
-        "is_valid(start) {:.3} us ({n})",
-        t0.elapsed().as_secs_f64() * 100.0
-    );
-    // random-ish states along the segment
-    let t0 = Instant::now();
-    let mut m = 0;
-    let k = 2000;
-    let mut x = vec![0.0; 7];
-    for i in 0..k {
-        let t = i as f64 / k as f64;
-        for j in 0..7 {
-            x[j] = start[j] + t * (goal[j] - start[j]);
-        }
-        m += usize::from(checker.is_valid(&x));
-    }
-    println!(
-        "is_valid along segment {:.3} us ({m}/{k} valid)",
-        t0.elapsed().as_secs_f64() * 1e6 / k as f64
-    );
-    let t0 = Instant::now();
-    let r = checker.check_motion(&start, &goal);
-    println!(
-        "check_motion {:?} in {:.1} us",
-        r,
-        t0.elapsed().as_secs_f64() * 1e6
-    );
     let clear = geom_gjk::ClearanceChecker::from_checker(&checker);
-    let reps = 200;
-    let t0 = Instant::now();
-    let mut ok = 0;
-    for _ in 0..reps {
-        ok += usize::from(clear.check_motion(&start, &goal).is_valid());
-    }
-    let (b, e) = clear.states_checked();
-    println!(
-        "clearance check_motion {ok}/{reps} valid, {:.1} us each, {:.0} states each ({:.1} exact), {:.3} us/state",
-        t0.elapsed().as_secs_f64() * 1e6 / reps as f64,
-        b as f64 / reps as f64,
-        e as f64 / reps as f64,
-        t0.elapsed().as_secs_f64() * 1e6 / b as f64
-    );
-    let t0 = Instant::now();
-    let mut m = 0;
-    for i in 0..k {
-        let t = i as f64 / k as f64;
-        for j in 0..7 {
-            x[j] = start[j] + t * (goal[j] - start[j]);
-        }
-        m += usize::from(clear.is_valid(&x));
-    }
-    println!(
-        "clearance is_valid along segment {:.3} us ({m}/{k} valid)",
-        t0.elapsed().as_secs_f64() * 1e6 / k as f64
-    );
     let batch = geom_gjk::BatchChecker::from_checker(&checker)?;
-    if let Ok(mode) = std::env::var("PROBE") {
-        let n = 20000;
-        let t0 = Instant::now();
-        let mut ok = 0;
-        for _ in 0..n {
-            ok += usize::from(match mode.as_str() {
-                "valid" => batch.is_valid(&start),
-                _ => batch.check_motion(&start, &goal).is_valid(),
-            });
-        }
-        println!(
-            "{mode}: {:.3} us ({ok}/{n}), {:?} states",
-            t0.elapsed().as_secs_f64() * 1e6 / n as f64,
-            batch.states_checked()
-        );
-        return Ok(());
-    }
-    println!("{batch:?}");
-    let t0 = Instant::now();
-    let mut ok = 0;
-    for _ in 0..reps {
-        ok += usize::from(batch.check_motion(&start, &goal).is_valid());
-    }
-    let (b, e) = batch.states_checked();
-    println!(
-        "batch check_motion {ok}/{reps} valid, {:.1} us each, {:.0} states each ({:.1} exact), {:.3} us/state",
-        t0.elapsed().as_secs_f64() * 1e6 / reps as f64,
-        b as f64 / reps as f64,
-        e as f64 / reps as f64,
-        t0.elapsed().as_secs_f64() * 1e6 / b as f64
+    let no_counts = || (0, 0);
+    probe("exact", &checker, &no_counts, &start, &goal);
+    probe(
+        "clearance",
+        &clear,
+        &|| clear.states_checked(),
+        &start,
+        &goal,
     );
-    let t0 = Instant::now();
-    let mut ok = 0;
-    for _ in 0..20000 {
-        ok += usize::from(batch.is_valid(&start));
-    }
-    println!(
-        "batch is_valid(start) {:.3} us ({ok})",
-        t0.elapsed().as_secs_f64() * 1e6 / 20000.0
-    );
-    // agreement with the exact checker on random states
+    probe("batch", &batch, &|| batch.states_checked(), &start, &goal);
+    // agreement with the exact checker on random states (xorshift, seeded)
     let lim = checker.robot().kinematics().joint_limits().to_vec();
     let mut seed = 12345u64;
     let mut rnd = || {
@@ -197,26 +110,59 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         seed ^= seed << 17;
         (seed >> 11) as f64 / (1u64 << 53) as f64
     };
-    let (mut agree, mut n, mut valid) = (0, 0, 0);
-    let t0 = Instant::now();
-    let mut tb = 0.0;
-    for _ in 0..5000 {
+    let (mut agree, mut valid, n) = (0, 0, 5000);
+    for _ in 0..n {
         let q: Vec<f64> = lim
             .iter()
             .map(|l| l.lower + rnd() * (l.upper - l.lower))
             .collect();
         let a = checker.is_valid(&q);
-        let t1 = Instant::now();
-        let bb = batch.is_valid(&q);
-        tb += t1.elapsed().as_secs_f64();
-        agree += usize::from(a == bb);
+        agree += usize::from(a == clear.is_valid(&q) && a == batch.is_valid(&q));
         valid += usize::from(a);
-        n += 1;
     }
-    println!(
-        "random states: {agree}/{n} agree ({valid} valid), batch is_valid {:.3} us, total {:.1} ms",
-        tb * 1e6 / n as f64,
-        t0.elapsed().as_secs_f64() * 1e3
-    );
+    println!("random states: all three agree on {agree}/{n} ({valid} valid)");
     Ok(())
+}
+
+/// Times `v` on the start state, states along the start-goal segment and the segment
+/// itself; `counts` gives its (bounded, exact) state counters.
+fn probe<V: StateValidator + MotionValidator>(
+    name: &str,
+    v: &V,
+    counts: &dyn Fn() -> (u64, u64),
+    start: &[f64],
+    goal: &[f64],
+) {
+    let n = 2000;
+    let t0 = Instant::now();
+    let ok = (0..n).filter(|_| v.is_valid(start)).count();
+    let at_start = t0.elapsed().as_secs_f64() * 1e6 / n as f64;
+    let t0 = Instant::now();
+    let along = (0..n)
+        .filter(|i| {
+            let t = *i as f64 / n as f64;
+            let q: Vec<f64> = start
+                .iter()
+                .zip(goal)
+                .map(|(a, b)| a + t * (b - a))
+                .collect();
+            v.is_valid(&q)
+        })
+        .count();
+    let on_segment = t0.elapsed().as_secs_f64() * 1e6 / n as f64;
+    let before = counts();
+    let reps = 200;
+    let t0 = Instant::now();
+    let valid = (0..reps)
+        .filter(|_| v.check_motion(start, goal).is_valid())
+        .count();
+    let motion = t0.elapsed().as_secs_f64() * 1e6 / reps as f64;
+    let after = counts();
+    println!(
+        "{name}: is_valid(start) {at_start:.3} us ({ok}/{n}), along the segment {on_segment:.3} us \
+         ({along}/{n} valid), check_motion {motion:.1} us ({valid}/{reps} valid, {:.0} states, \
+         {:.1} exact each)",
+        (after.0 - before.0) as f64 / reps as f64,
+        (after.1 - before.1) as f64 / reps as f64,
+    );
 }
