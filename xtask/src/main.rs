@@ -3,7 +3,6 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
 
 mod acm;
 mod bench_collision;
@@ -44,10 +43,7 @@ enum Command {
 }
 
 /// The repository root (the parent of this crate's folder).
-pub fn repo_root() -> PathBuf {
-    let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    manifest.parent().map(PathBuf::from).unwrap_or(manifest)
-}
+pub use xtask::repo_root;
 
 fn main() -> Result<()> {
     let cli = Cli::parse();
