@@ -1,5 +1,5 @@
 //! A batched, vectorised clearance checker: eight configurations at a time in f32
-//! lanes, with forward kinematics compiled from the arm's [`KinematicTree`].
+//! lanes, with forward kinematics compiled from the arm's [`tamp_core::KinematicTree`].
 //!
 //! A [`BatchChecker`] is built from an [`ArmChecker`] (the same snapshot: parts,
 //! environment, self pairs, padding, resolution) whose kinematics provide a

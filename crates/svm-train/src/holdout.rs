@@ -15,7 +15,7 @@ use crate::svc::{SvcModel, check_data, train};
 use feasibility_svm::Accuracies;
 use rayon::prelude::*;
 
-/// One scored candidate of [`holdout_select`].
+/// One scored candidate of [`HoldoutSearch::run`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct HoldoutPoint {
     /// log2 of C.
@@ -29,7 +29,7 @@ pub struct HoldoutPoint {
     pub n_sv: usize,
 }
 
-/// What [`holdout_select`] found.
+/// What [`HoldoutSearch::run`] found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HoldoutResult {
     /// Index into `evaluated` of the chosen point.
@@ -45,7 +45,7 @@ impl HoldoutResult {
     }
 }
 
-/// The held-out selection of [`holdout_select`].
+/// A held-out selection: candidates trained on part of a set, scored on a held-out slice ([`HoldoutSearch::run`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct HoldoutSearch {
     /// Candidates `(log2 C, log2 gamma)`.
