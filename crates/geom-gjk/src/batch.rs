@@ -47,7 +47,7 @@
 //! link pair) is certified on a piece, no state inside it computes that bound again.
 
 use crate::checker::{ArmChecker, group_pairs};
-use crate::clearance::{Clearance, Counts, travel_coefficients};
+use crate::clearance::{Clearance, Counts, MIN_PIECE, travel_coefficients};
 use crate::collider::{FAST_PATH_EPSILON, spaced_cover};
 use crate::{Error, Result};
 use std::cell::RefCell;
@@ -721,9 +721,6 @@ fn with_scratch<R>(f: impl FnOnce(&mut Scratch) -> R) -> R {
 /// The most clearance a bound is looked into for (m): what lies farther from a link
 /// keeps the bound of its culling sphere.
 pub const MAX_CAP: f64 = 0.05;
-
-/// Shortest piece of a segment (fraction of it) the certification splits down to.
-const MIN_PIECE: f64 = 1.0 / (1u64 << 40) as f64;
 
 /// The arm check of an [`ArmChecker`]'s snapshot, eight configurations at a time (see
 /// the module docs). A [`StateValidator`] and a [`MotionValidator`], `Send + Sync`.
@@ -1513,15 +1510,6 @@ impl BatchChecker {
             s.level.push((i, i + 1, 0));
         }
         let slack = FAST_PATH_EPSILON;
-        let resolution = self.exact.options().resolution;
-        let full_steps: f64 = self
-            .exact
-            .joint_reach()
-            .iter()
-            .zip(a.iter().zip(b))
-            .map(|(r, (x, y))| r * (y - x).abs())
-            .sum::<f64>()
-            / resolution;
         while !s.level.is_empty() {
             s.pending.clear();
             let level = std::mem::take(&mut s.level);
@@ -1531,14 +1519,8 @@ impl BatchChecker {
                 if s.stepped[i0] || s.stepped[i1] {
                     // an end the bounds cannot clear (no padding): every resolution
                     // step, exactly
-                    let n = ((full_steps * w).ceil() as usize).max(1);
-                    for k in 1..n {
-                        let t = t0 + w * k as f64 / n as f64;
-                        s.qf.clear();
-                        s.qf.extend(a.iter().zip(b).map(|(x, y)| x + t * (y - x)));
-                        if !self.exact.is_valid(&s.qf) {
-                            return false;
-                        }
+                    if !self.exact.piece_steps_valid(a, b, (t0, t1), &mut s.qf) {
+                        return false;
                     }
                     continue;
                 }

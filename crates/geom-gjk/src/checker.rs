@@ -894,6 +894,26 @@ impl ArmChecker {
         })
     }
 
+    /// Whether every state at the resolution steps strictly inside the piece
+    /// `[t0, t1]` of the segment `a`-`b` is valid (exactly; `q` is scratch): what the
+    /// bounded checkers fall back to next to a state only the exact check clears.
+    pub(crate) fn piece_steps_valid(
+        &self,
+        a: &[f64],
+        b: &[f64],
+        (t0, t1): (f64, f64),
+        q: &mut Vec<f64>,
+    ) -> bool {
+        let w = t1 - t0;
+        let n = ((self.motion_steps(a, b) as f64 * w).ceil() as usize).max(1);
+        (1..n).all(|i| {
+            let t = t0 + w * i as f64 / n as f64;
+            q.clear();
+            q.extend(a.iter().zip(b).map(|(x, y)| x + t * (y - x)));
+            self.is_valid(q)
+        })
+    }
+
     /// Number of states a segment from `a` to `b` is checked at (end points included:
     /// the steps plus one).
     pub fn motion_steps(&self, a: &[f64], b: &[f64]) -> usize {

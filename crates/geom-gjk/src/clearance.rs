@@ -406,7 +406,7 @@ pub(crate) fn travel_coefficients(
 }
 
 /// Shortest piece of a segment (fraction of it) the certification splits down to.
-const MIN_PIECE: f64 = 1.0 / (1u64 << 40) as f64;
+pub(crate) const MIN_PIECE: f64 = 1.0 / (1u64 << 40) as f64;
 
 /// Lower bounds of distance at one configuration (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -974,16 +974,6 @@ impl ClearanceChecker {
             );
         };
         let stop = self.padding + FAST_PATH_EPSILON;
-        let steps_of = |w: f64| -> usize {
-            let d: f64 = self
-                .exact
-                .joint_reach()
-                .iter()
-                .zip(a.iter().zip(b))
-                .map(|(r, (x, y))| r * (y - x).abs())
-                .sum();
-            ((d * w / self.exact.options().resolution).ceil() as usize).max(1)
-        };
         let result = (|| -> Result<bool> {
             arena.resize(2 * nb, 0.0);
             set_caps(&mut caps, 1.0);
@@ -998,15 +988,8 @@ impl ClearanceChecker {
                 let w = t1 - t0;
                 if arena[i0] == f64::NEG_INFINITY || arena[i1] == f64::NEG_INFINITY {
                     // an end the bounds cannot clear: every resolution step, exactly
-                    let n = steps_of(w);
-                    for i in 1..n {
-                        let t = t0 + w * i as f64 / n as f64;
-                        for (k, x) in q.iter_mut().enumerate() {
-                            *x = a[k] + t * (b[k] - a[k]);
-                        }
-                        if !self.exact.is_valid(&q) {
-                            return Ok(false);
-                        }
+                    if !self.exact.piece_steps_valid(a, b, (t0, t1), &mut q) {
+                        return Ok(false);
                     }
                     continue;
                 }
