@@ -763,6 +763,8 @@ pub const MAX_CAP: f64 = 0.05;
 #[derive(Clone)]
 pub struct BatchChecker {
     dof: usize,
+    /// Per joint: whether it is revolute (its angle is wrapped before f32).
+    revolute: Vec<bool>,
     fk: Vec<FkLink>,
     links: Vec<Link>,
     parts: Vec<Part>,
@@ -990,8 +992,15 @@ impl BatchChecker {
             .map(|(l, e)| (l.link, *e))
             .collect();
         let coef = travel_coefficients(model, &links_extent, &link_pairs);
+        let mut revolute = vec![false; dof];
+        for l in &fk {
+            if let Joint::Revolute(j) = l.joint {
+                revolute[j] = true;
+            }
+        }
         Ok(Self {
             dof,
+            revolute,
             fk,
             links,
             parts,
@@ -1035,7 +1044,7 @@ impl BatchChecker {
         Ok(with_scratch(|s| {
             self.prepare(s);
             for (j, x) in q.iter().enumerate() {
-                s.q[j] = splat(*x as f32);
+                s.q[j] = splat(self.lane_value(j, *x));
             }
             s.caps.fill(f32::INFINITY);
             s.active.clear();
@@ -1053,6 +1062,18 @@ impl BatchChecker {
                 own: fold(&s.lo[nl..]),
             }
         }))
+    }
+
+    /// Joint `j`'s value `x` for an f32 lane: a large angle of a revolute joint (an
+    /// unbounded one can be far from zero) is first wrapped in f64, so that the f32
+    /// rounding stays within [`BATCH_EPSILON`].
+    #[inline]
+    fn lane_value(&self, j: usize, x: f64) -> f32 {
+        if self.revolute[j] && x.abs() > 16.0 {
+            x.rem_euclid(std::f64::consts::TAU) as f32
+        } else {
+            x as f32
+        }
     }
 
     fn num_bounds(&self) -> usize {
@@ -1409,7 +1430,7 @@ impl BatchChecker {
             let mut v = [0f32; LANES];
             for (i, x) in v.iter_mut().enumerate() {
                 let t = ts[i.min(ts.len() - 1)];
-                *x = (a[j] + t * (b[j] - a[j])) as f32;
+                *x = self.lane_value(j, a[j] + t * (b[j] - a[j]));
             }
             s.q[j] = v;
         }
@@ -1675,6 +1696,57 @@ mod tests {
                 .max((f64::from(c[0]) - xf.cos()).abs());
         }
         assert!(worst < 3e-7, "worst error {worst:e}");
+    }
+
+    #[test]
+    fn large_angles_of_wide_revolute_joints_are_wrapped() {
+        use crate::{CheckerOptions, CollisionWorld, RobotCollider};
+        let urdf = r#"<robot name="arm">
+  <link name="base"/>
+  <link name="l1"><collision><origin xyz="0.5 0 0" rpy="0 1.5707963 0"/>
+    <geometry><capsule radius="0.05" length="0.8"/></geometry></collision></link>
+  <link name="l2"><collision><origin xyz="0.5 0 0" rpy="0 1.5707963 0"/>
+    <geometry><capsule radius="0.05" length="0.8"/></geometry></collision></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <axis xyz="0 0 1"/><limit lower="-1e7" upper="1e7" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="1 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-1e7" upper="1e7" effort="1" velocity="1"/></joint>
+</robot>"#;
+        let model = model_from_urdf(urdf);
+        let geometry = model.geometry();
+        let robot = Arc::new(RobotCollider::from_kinematics(model, &geometry).expect("robot"));
+        let mut world = CollisionWorld::new();
+        let post = Shape::Cylinder {
+            half_length: 0.5,
+            radius: 0.1,
+        };
+        world
+            .add_static("post", &post, Pose::translation(1.5, 0.0, 0.0))
+            .expect("post");
+        let id = world
+            .add_robot("arm", robot, Pose::identity(), &[1.5, 0.0])
+            .expect("arm");
+        let c = BatchChecker::new(&world, id, CheckerOptions::default()).expect("checker");
+        let exact = ArmChecker::new(&world, id, CheckerOptions::default()).expect("exact");
+        let turns = 1.0e5 * std::f64::consts::TAU;
+        for q in [[0.0, 0.0], [1.5, 0.0], [0.12, 0.3], [-0.15, 0.2]] {
+            let far = [q[0] + turns, q[1] - turns];
+            assert_eq!(c.is_valid(&q), exact.is_valid(&q), "{q:?}");
+            assert_eq!(c.is_valid(&far), exact.is_valid(&far), "{far:?}");
+            assert_eq!(c.is_valid(&q), c.is_valid(&far), "{q:?}");
+            let (a, b) = (
+                c.clearance_bounds(&q).unwrap(),
+                c.clearance_bounds(&far).unwrap(),
+            );
+            assert!((a.env - b.env).abs() < 1e-4, "{q:?}: {a:?} vs {b:?}");
+        }
+        assert!(!c.is_valid(&[turns, 0.0]));
+    }
+
+    /// A model from URDF text (kin-urdf is a dev-dependency only).
+    fn model_from_urdf(urdf: &str) -> kin_urdf::RobotModel {
+        kin_urdf::RobotModel::from_urdf_str(urdf).expect("model")
     }
 
     #[test]
