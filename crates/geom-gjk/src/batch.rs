@@ -712,10 +712,7 @@ thread_local! {
 }
 
 fn with_scratch<R>(f: impl FnOnce(&mut Scratch) -> R) -> R {
-    SCRATCH.with(|s| match s.try_borrow_mut() {
-        Ok(mut g) => f(&mut g),
-        Err(_) => f(&mut Scratch::default()),
-    })
+    crate::checker::with_local(&SCRATCH, f)
 }
 
 /// The most clearance a bound is looked into for (m): what lies farther from a link

@@ -266,9 +266,18 @@ thread_local! {
 }
 
 fn with_scratch<R>(f: impl FnOnce(&mut Scratch) -> R) -> R {
-    SCRATCH.with(|s| match s.try_borrow_mut() {
+    with_local(&SCRATCH, f)
+}
+
+/// Runs `f` on this thread's scratch in `key`, or on a fresh one where the thread's is
+/// already borrowed (a validator called from inside another's callback).
+pub(crate) fn with_local<S: Default + 'static, R>(
+    key: &'static std::thread::LocalKey<RefCell<S>>,
+    f: impl FnOnce(&mut S) -> R,
+) -> R {
+    key.with(|s| match s.try_borrow_mut() {
         Ok(mut g) => f(&mut g),
-        Err(_) => f(&mut Scratch::default()),
+        Err(_) => f(&mut S::default()),
     })
 }
 

@@ -362,10 +362,7 @@ thread_local! {
 }
 
 fn with_scratch<R>(f: impl FnOnce(&mut Scratch) -> R) -> R {
-    SCRATCH.with(|s| match s.try_borrow_mut() {
-        Ok(mut g) => f(&mut g),
-        Err(_) => f(&mut Scratch::default()),
-    })
+    crate::checker::with_local(&SCRATCH, f)
 }
 
 /// Per bound (one per link against the environment, then one per link pair), per joint
