@@ -92,15 +92,25 @@ pub struct Args {
     /// RRT-Connect timeout per pose (ms).
     #[arg(long, default_value_t = 200)]
     pub plan_timeout_ms: u64,
-    /// Collision-free IK solutions tried per pose.
-    #[arg(long, default_value_t = 4)]
-    pub ik_tries: u32,
+    /// Collision-free IK solutions tried per pose and pass (default: 8 with
+    /// `--spin free`, whose tries also search the last joint's angle: with 4, 0.35 %
+    /// of 2000 Panda poses changed label when spun, with 8 0.10 %, as many as a plain
+    /// relabelling changes; 4 with `--spin fixed`, the old labels).
+    #[arg(long)]
+    pub ik_tries: Option<u32>,
     /// Independent labelling attempts per pose (IK tries + RRT-Connect each); a pose
     /// is feasible when any attempt reaches it. A found plan proves feasibility, so
     /// the labeller's only error is a missed plan, and each pass removes some of
     /// those. Labels of different pass counts go to different files.
     #[arg(long, default_value_t = 3)]
     pub label_passes: u32,
+    /// What a label means. `free`: the pose is reachable at SOME angle of the last
+    /// joint (the first IK try takes the pose as given, every further try and pass
+    /// turns it about the last joint's axis by a fresh random angle), which is what
+    /// the 5-D features describe: they leave that angle out. `fixed`: reachable as
+    /// given (the labels before this option; their files keep their names).
+    #[arg(long, value_enum, default_value_t = Spin::Free)]
+    pub spin: Spin,
     /// Diagnostic: label the first N test poses again with other random choices and
     /// report how often the labels differ (the label noise that bounds accuracy).
     #[arg(long, default_value_t = 0)]
@@ -162,6 +172,32 @@ pub struct Args {
     pub max_sv: usize,
 }
 
+/// The label definition (`--spin`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Spin {
+    /// Reachable at some angle of the last joint.
+    Free,
+    /// Reachable as given.
+    Fixed,
+}
+
+impl Spin {
+    /// IK tries per pose and pass unless `--ik-tries` says otherwise.
+    pub fn default_ik_tries(self) -> u32 {
+        match self {
+            Spin::Free => 8,
+            Spin::Fixed => 4,
+        }
+    }
+}
+
+impl Args {
+    /// IK tries per pose and pass (`--ik-tries`, else the spin's default).
+    pub fn ik_tries(&self) -> u32 {
+        self.ik_tries.unwrap_or(self.spin.default_ik_tries())
+    }
+}
+
 fn parse_encoding(s: &str) -> Result<Encoding, String> {
     Encoding::from_name(s).ok_or_else(|| {
         let names: Vec<&str> = Encoding::ALL.iter().map(|e| e.name()).collect();
@@ -185,23 +221,14 @@ fn relabel_check(
     seed: u64,
 ) {
     let n = n.min(poses.len());
-    let spec = map.spec();
-    let axis = nalgebra::Unit::new_normalize(Vector3::from(spec.last_axis));
-    let [w, i, j, k] = spec.tool_to_last_rotation;
-    let tool_to_last = Pose::from_parts(
-        Translation3::from(Vector3::from(spec.tool_to_last_translation)),
-        UnitQuaternion::from_quaternion(Quaternion::new(w, i, j, k)),
-    );
+    let spinner = LastAxisSpin::new(map);
     let flips: Vec<(bool, bool, bool)> = poses[..n]
         .par_iter()
         .enumerate()
         .map(|(idx, p)| {
             let mut rng = sample_rng(seed ^ 0x0e1a_be15, idx as u64);
             let again = labeller.label(&p.pose, &mut rng);
-            let angle = std::f64::consts::TAU * uniform01(&mut rng);
-            let last = map.last_joint_pose(&p.pose);
-            let spun =
-                last * UnitQuaternion::from_axis_angle(&axis, angle) * tool_to_last.inverse();
+            let spun = spinner.random(&p.pose, &mut rng);
             (p.feasible, again, labeller.label(&spun, &mut rng))
         })
         .collect();
@@ -217,6 +244,44 @@ fn relabel_check(
         pct(f_to_i + i_to_f),
         pct(spin_f_to_i + spin_i_to_f)
     );
+}
+
+/// Turns tool poses about the last joint's axis through the last joint's origin: a
+/// change the feature map does not see (it leaves the last joint's angle out).
+#[derive(Debug, Clone, Copy)]
+struct LastAxisSpin {
+    /// The last joint's frame in the tool frame.
+    tool_to_last: Pose,
+    /// The last joint's axis in its own frame.
+    axis: nalgebra::Unit<Vector3<f64>>,
+}
+
+impl LastAxisSpin {
+    /// The spin of `map`'s last joint.
+    fn new(map: &FeatureMap) -> Self {
+        let spec = map.spec();
+        let [w, i, j, k] = spec.tool_to_last_rotation;
+        Self {
+            tool_to_last: Pose::from_parts(
+                Translation3::from(Vector3::from(spec.tool_to_last_translation)),
+                UnitQuaternion::from_quaternion(Quaternion::new(w, i, j, k)),
+            ),
+            axis: nalgebra::Unit::new_normalize(Vector3::from(spec.last_axis)),
+        }
+    }
+
+    /// `tool_pose` turned by `angle` (rad) about the last joint's axis.
+    fn spun(&self, tool_pose: &Pose, angle: f64) -> Pose {
+        tool_pose
+            * self.tool_to_last
+            * UnitQuaternion::from_axis_angle(&self.axis, angle)
+            * self.tool_to_last.inverse()
+    }
+
+    /// `tool_pose` turned by a uniform random angle in `[0, 2 pi)`.
+    fn random(&self, tool_pose: &Pose, rng: &mut Pcg64) -> Pose {
+        self.spun(tool_pose, std::f64::consts::TAU * uniform01(rng))
+    }
 }
 
 /// Decides whether a tool pose (arm base frame) is feasible.
@@ -236,56 +301,87 @@ pub struct PlanningLabeller {
     ik_tries: u32,
     passes: u32,
     timeout: Duration,
+    /// `Some` for `--spin free`: every IK try but the very first turns the target
+    /// about the last joint's axis by a fresh random angle.
+    spin: Option<LastAxisSpin>,
 }
 
 impl Labeller for PlanningLabeller {
     fn label(&self, tool_pose: &Pose, rng: &mut Pcg64) -> bool {
-        // The first pass draws exactly what a one-pass labeller draws, so a pose
-        // feasible with one pass is feasible with any number.
-        any_pass(self.passes, || self.attempt(tool_pose, rng))
+        use tamp_core::StateValidator;
+        let ik = |target: &Pose, home_seed: bool, rng: &mut Pcg64| {
+            let seed = home_seed.then_some(self.home.as_slice());
+            self.ik
+                .solve(target, seed, rng)
+                .ok()
+                .map(|sol| sol.q)
+                .filter(|q| self.checker.is_valid(q))
+        };
+        let plan = |goal: Vec<f64>, rng: &mut Pcg64| {
+            let mut planner = RrtConnect::with_limits(self.limits.clone());
+            let problem = Problem {
+                start: self.home.clone(),
+                goals: vec![goal],
+            };
+            planner
+                .solve(
+                    &problem,
+                    &self.checker,
+                    &Termination::timeout(self.timeout),
+                    rng,
+                )
+                .is_ok()
+        };
+        label_by_planning(
+            tool_pose,
+            self.passes,
+            self.ik_tries,
+            self.spin.as_ref(),
+            rng,
+            ik,
+            plan,
+        )
     }
+}
+
+/// The labelling loop of [`PlanningLabeller`], generic over IK and planning: up to
+/// `passes` attempts, each of up to `ik_tries` IK tries (the first seeded at home:
+/// `ik(target, true, rng)`), the first collision-free solution (`Some`) planned to
+/// from home (`plan`). With a `spin`, every try but the very first (first pass,
+/// first try) aims at the pose turned about the last joint's axis by a fresh random
+/// angle: the label says whether the pose is reachable at some angle of the last
+/// joint. The first pass draws exactly what a one-pass labeller draws, so a pose
+/// feasible with one pass is feasible with any number.
+fn label_by_planning(
+    tool_pose: &Pose,
+    passes: u32,
+    ik_tries: u32,
+    spin: Option<&LastAxisSpin>,
+    rng: &mut Pcg64,
+    mut ik: impl FnMut(&Pose, bool, &mut Pcg64) -> Option<Vec<f64>>,
+    mut plan: impl FnMut(Vec<f64>, &mut Pcg64) -> bool,
+) -> bool {
+    let mut first_pass = true;
+    any_pass(passes, || {
+        let mut goal = None;
+        for t in 0..ik_tries {
+            let target = match spin {
+                Some(spin) if !(first_pass && t == 0) => spin.random(tool_pose, rng),
+                _ => *tool_pose,
+            };
+            goal = ik(&target, t == 0, rng);
+            if goal.is_some() {
+                break;
+            }
+        }
+        first_pass = false;
+        goal.is_some_and(|q| plan(q, rng))
+    })
 }
 
 /// Runs `attempt` until it succeeds, at most `passes` times (at least once).
 fn any_pass(passes: u32, mut attempt: impl FnMut() -> bool) -> bool {
     (0..passes.max(1)).any(|_| attempt())
-}
-
-impl PlanningLabeller {
-    /// One attempt: IK (the first try seeded at home), then RRT-Connect from home.
-    fn attempt(&self, tool_pose: &Pose, rng: &mut Pcg64) -> bool {
-        use tamp_core::StateValidator;
-        let mut goals = Vec::new();
-        for t in 0..self.ik_tries {
-            let seed = if t == 0 {
-                Some(self.home.as_slice())
-            } else {
-                None
-            };
-            if let Ok(sol) = self.ik.solve(tool_pose, seed, rng)
-                && self.checker.is_valid(&sol.q)
-            {
-                goals.push(sol.q);
-                break;
-            }
-        }
-        if goals.is_empty() {
-            return false;
-        }
-        let mut planner = RrtConnect::with_limits(self.limits.clone());
-        let problem = Problem {
-            start: self.home.clone(),
-            goals,
-        };
-        planner
-            .solve(
-                &problem,
-                &self.checker,
-                &Termination::timeout(self.timeout),
-                rng,
-            )
-            .is_ok()
-    }
 }
 
 /// One robot as the trainer needs it.
@@ -377,6 +473,7 @@ fn setup_robot(name: &str, scene: &Scene, args: &Args) -> Result<RobotSetup> {
         &spec.tool_link,
         IkConfig::default().with_attempts(20),
     )?;
+    let spin = (args.spin == Spin::Free).then(|| LastAxisSpin::new(&map));
     Ok(RobotSetup {
         map,
         centre,
@@ -386,9 +483,10 @@ fn setup_robot(name: &str, scene: &Scene, args: &Args) -> Result<RobotSetup> {
             checker,
             home,
             limits,
-            ik_tries: args.ik_tries,
+            ik_tries: args.ik_tries(),
             passes: args.label_passes,
             timeout: Duration::from_millis(args.plan_timeout_ms),
+            spin,
         },
     })
 }
@@ -422,15 +520,30 @@ fn sample_pose(centre: &Vector3<f64>, radius: f64, rng: &mut Pcg64) -> Pose {
     Pose::from_parts(Translation3::from(p), UnitQuaternion::from_quaternion(q))
 }
 
-/// The resumable label file `<dir>/<robot>-<kind>-s<seed>[-p<passes>].csv` (one-pass
-/// labels keep the name they had before passes existed).
+/// The resumable label file
+/// `<dir>/<robot>-<kind>-s<seed>[-p<passes>][-t<ik tries>][-spin].csv`: one-pass
+/// labels keep the name they had before passes existed, fixed-spin labels with the
+/// default 4 IK tries the name they had before `--spin` and `--ik-tries` were part
+/// of it, so files of different label definitions never mix.
 fn labels_file(dir: &Path, robot: &str, kind: &str, args: &Args) -> PathBuf {
     let passes = if args.label_passes > 1 {
         format!("-p{}", args.label_passes)
     } else {
         String::new()
     };
-    dir.join(format!("{robot}-{kind}-s{}{passes}.csv", args.seed))
+    let tries = if args.ik_tries() == args.spin.default_ik_tries() {
+        String::new()
+    } else {
+        format!("-t{}", args.ik_tries())
+    };
+    let spin = match args.spin {
+        Spin::Free => "-spin",
+        Spin::Fixed => "",
+    };
+    dir.join(format!(
+        "{robot}-{kind}-s{}{passes}{tries}{spin}.csv",
+        args.seed
+    ))
 }
 
 /// Training and test poses of a labelled stream: the first `samples` and everything
@@ -595,6 +708,57 @@ pub struct TableRow {
     /// Test poses whose answer came from the f64 reference path (the fast path's
     /// error bound straddled the threshold).
     pub reference_fallbacks: usize,
+    /// With `--spin free`: the accuracy on the same poses' fixed-spin labels, where
+    /// a label file of that definition holds them all.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fixed_spin_acc: Option<Accuracies>,
+}
+
+/// With `--spin free`: the predictor's accuracy on the fixed-spin labels of
+/// `poses` (indices `first..`), read from that definition's label file `kind` when
+/// it holds every one of them (the same sampler stream draws the same poses), and
+/// printed; `None` otherwise.
+fn fixed_spin_accuracy(
+    robot: &str,
+    p: &ReachPredictor,
+    data_dir: &Path,
+    kind: &str,
+    args: &Args,
+    first: u64,
+    poses: &[LabelledPose],
+) -> Result<Option<Accuracies>> {
+    if args.spin == Spin::Fixed {
+        return Ok(None);
+    }
+    let fixed_args = Args {
+        spin: Spin::Fixed,
+        ..args.clone()
+    };
+    let path = labels_file(data_dir, robot, kind, &fixed_args);
+    let fixed = read_labels(&path)?;
+    let mut old = Vec::with_capacity(poses.len());
+    for (i, lp) in (first..).zip(poses) {
+        match fixed.get(&i) {
+            Some(f) if (f.pose.translation.vector - lp.pose.translation.vector).norm() < 1e-9 => {
+                old.push(*f)
+            }
+            _ => return Ok(None),
+        }
+    }
+    let acc = evaluate(p, &old).acc;
+    eprintln!(
+        "{robot}: on the fixed-spin labels of the same {} poses (`{}`, {} labels differ): all {:.2} %, feasible {:.2} %, infeasible {:.2} %",
+        old.len(),
+        path.display(),
+        old.iter()
+            .zip(poses)
+            .filter(|(a, b)| a.feasible != b.feasible)
+            .count(),
+        100.0 * acc.all_acc,
+        100.0 * acc.feasible_acc,
+        100.0 * acc.infeasible_acc
+    );
+    Ok(Some(acc))
 }
 
 #[derive(Debug, Serialize)]
@@ -836,13 +1000,18 @@ fn train_model(
             train_s: Some(train_s),
             notes: format!(
                 "labels: IK ({} collision-free tries, 20 restarts) + RRT-Connect from home, \
-                 {} ms timeout, up to {} passes, self-collision only; poses uniform in a ball of 1.1x reach \
+                 {} ms timeout, up to {} passes, self-collision only, {};  poses uniform in a ball of 1.1x reach \
                  about the shoulder, uniform orientation; sampler seed {}; \
                  encodings and azimuth weights compared by {}-fold CV on {} samples, \
                  azimuth weight {} (folded into the scaler), fine grid on {} samples for each of the {} best coarse candidates, the best by fine CV kept",
-                args.ik_tries,
+                args.ik_tries(),
                 args.plan_timeout_ms,
                 args.label_passes,
+                match args.spin {
+                    Spin::Free =>
+                        "feasible at some angle of the last joint (every IK try but the first turns the pose about its axis by a random angle)",
+                    Spin::Fixed => "feasible as sampled (the last joint's angle fixed by the pose)",
+                },
                 args.seed,
                 args.folds,
                 n_sub,
@@ -1065,6 +1234,8 @@ pub fn run(args: Args) -> Result<()> {
                 poses.len(),
                 ev.fallbacks
             );
+            let fixed_spin_acc =
+                fixed_spin_accuracy(name, &predictor, &data_dir, "labels-test", &args, 0, &poses)?;
             let acc = &ev.acc;
             rows.push(TableRow {
                 robot: name.into(),
@@ -1078,6 +1249,7 @@ pub fn run(args: Args) -> Result<()> {
                 predict_ns_median: ev.ns_median,
                 predict_ns_mean: ev.ns_mean,
                 reference_fallbacks: ev.fallbacks,
+                fixed_spin_acc,
             });
             continue;
         }
@@ -1127,6 +1299,15 @@ pub fn run(args: Args) -> Result<()> {
             test_poses.len(),
             ev.fallbacks
         );
+        let fixed_spin_acc = fixed_spin_accuracy(
+            name,
+            &predictor,
+            &data_dir,
+            "labels",
+            &args,
+            args.samples as u64,
+            test_poses,
+        )?;
         let acc = &ev.acc;
         file.training.test = Some(acc.clone());
         std::fs::write(&model_path, file.to_json()?)?;
@@ -1143,6 +1324,7 @@ pub fn run(args: Args) -> Result<()> {
             predict_ns_median: ev.ns_median,
             predict_ns_mean: ev.ns_mean,
             reference_fallbacks: ev.fallbacks,
+            fixed_spin_acc,
         });
     }
     if args.label_only {
@@ -1225,8 +1407,9 @@ mod tests {
             max_log2_c: 10.0,
             encodings: Encoding::ALL.to_vec(),
             plan_timeout_ms: 200,
-            ik_tries: 4,
+            ik_tries: Some(4),
             label_passes: 1,
+            spin: Spin::Fixed,
             relabel_check: 0,
             label_only: false,
             edit: true,
@@ -1269,6 +1452,105 @@ mod tests {
         Ok(())
     }
 
+    /// A toy IK that reaches a pose only when the tool's x axis points up (z > 0.05):
+    /// the given pose (x axis horizontal) is reachable only at another angle of the
+    /// last joint, whose axis is the tool's y axis through a point 0.1 m along z.
+    /// `free` labels it feasible, `fixed` infeasible; spun targets keep the last
+    /// joint's position and the features; labels and draws repeat for a seed.
+    #[test]
+    fn free_spin_labels_poses_reachable_at_another_angle_of_the_last_joint() -> Result<()> {
+        let tool_to_last = Pose::from_parts(
+            Translation3::new(0.0, 0.0, 0.1),
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
+        );
+        let map = FeatureMap::new(
+            Vector3::zeros(),
+            Vector3::z(),
+            Vector3::x(),
+            tool_to_last,
+            Vector3::z(),
+        )?;
+        let spin = LastAxisSpin::new(&map);
+        let up = |p: &Pose| (p.rotation * Vector3::x()).z > 0.05;
+        let given = Pose::translation(0.5, 0.1, 0.3);
+        let upright = Pose::from_parts(
+            Translation3::new(0.5, 0.1, 0.3),
+            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -1.0),
+        );
+        assert!(!up(&given) && up(&upright));
+        let last = map.last_joint_pose(&given).translation.vector;
+        let f0 = map.features(&given).to_array();
+        // Label with the toy IK, recording every target it was asked for.
+        let label = |pose: &Pose, spin: Option<&LastAxisSpin>, seed: u64| {
+            let mut targets: Vec<Pose> = Vec::new();
+            let mut rng = sample_rng(seed, 0);
+            let ok = label_by_planning(
+                pose,
+                3,
+                8,
+                spin,
+                &mut rng,
+                |t, _home, _rng| {
+                    targets.push(*t);
+                    up(t).then(Vec::new)
+                },
+                |_q, _rng| true,
+            );
+            (ok, targets)
+        };
+        for seed in 0..50 {
+            let (free, targets) = label(&given, Some(&spin), seed);
+            assert!(free, "seed {seed}: reachable at another spin");
+            assert!(targets.len() >= 2, "the first try takes the pose as given");
+            assert!(targets[0].translation.vector == given.translation.vector);
+            assert!(targets[0].rotation.angle_to(&given.rotation) < 1e-12);
+            for t in &targets {
+                let p = map.last_joint_pose(t).translation.vector;
+                assert!(
+                    (p - last).norm() < 1e-12,
+                    "spun about the last joint's origin"
+                );
+                for (a, b) in map.features(t).to_array().iter().zip(f0) {
+                    assert!((a - b).abs() < 1e-9, "the features do not see the spin");
+                }
+            }
+            assert!(
+                targets[1..]
+                    .iter()
+                    .any(|t| t.rotation.angle_to(&given.rotation) > 1e-3),
+                "further tries are spun"
+            );
+            let (fixed, targets) = label(&given, None, seed);
+            assert!(!fixed, "seed {seed}: not reachable as given");
+            assert_eq!(
+                targets.len(),
+                24,
+                "3 passes x 8 tries, all at the given pose"
+            );
+            assert!(
+                targets
+                    .iter()
+                    .all(|t| t.rotation.angle_to(&given.rotation) < 1e-12)
+            );
+            // A pose reachable as given: one IK call under both definitions.
+            assert_eq!(label(&upright, Some(&spin), seed).1.len(), 1);
+            assert_eq!(label(&upright, None, seed).1.len(), 1);
+            // Deterministic for a seed: the same label from the same draws.
+            let (again, targets_again) = label(&given, Some(&spin), seed);
+            let (_, targets) = label(&given, Some(&spin), seed);
+            assert!(again);
+            assert_eq!(targets, targets_again);
+        }
+        // A spin by 2 pi is the identity, by pi/2 turns the tool's x axis up.
+        let full = spin.spun(&given, std::f64::consts::TAU);
+        assert!(full.rotation.angle_to(&given.rotation) < 1e-9);
+        assert!(
+            up(&spin.spun(&given, std::f64::consts::FRAC_PI_2))
+                != up(&spin.spun(&given, -std::f64::consts::FRAC_PI_2))
+        );
+        Ok(())
+    }
+
     #[test]
     fn passes_stop_at_the_first_success_and_name_their_files() {
         for (passes, succeed_at, want, calls) in [
@@ -1298,12 +1580,37 @@ mod tests {
         let dir = Path::new("d");
         assert_eq!(
             labels_file(dir, "panda", "labels", &args),
-            dir.join("panda-labels-s4-p3.csv")
+            dir.join("panda-labels-s4-p3-spin.csv")
+        );
+        let fixed = <Cli as clap::Parser>::parse_from(["train-svm", "--spin", "fixed"]).args;
+        assert_eq!(
+            labels_file(dir, "panda", "labels", &fixed),
+            dir.join("panda-labels-s1-p3.csv")
         );
         args.label_passes = 1;
+        assert_eq!(args.spin, Spin::Free);
+        assert_eq!(args.ik_tries(), 8);
+        assert_eq!(
+            labels_file(dir, "panda", "labels", &args),
+            dir.join("panda-labels-s4-spin.csv")
+        );
+        args.ik_tries = Some(4);
+        assert_eq!(
+            labels_file(dir, "panda", "labels", &args),
+            dir.join("panda-labels-s4-t4-spin.csv")
+        );
+        // Fixed spin with 4 tries: the names the old labels have.
+        args.spin = Spin::Fixed;
         assert_eq!(
             labels_file(dir, "panda", "labels", &args),
             dir.join("panda-labels-s4.csv")
+        );
+        args.ik_tries = None;
+        assert_eq!(args.ik_tries(), 4);
+        args.label_passes = 3;
+        assert_eq!(
+            labels_file(dir, "panda", "labels-test", &args),
+            dir.join("panda-labels-test-s4-p3.csv")
         );
     }
 
