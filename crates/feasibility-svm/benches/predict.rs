@@ -1,7 +1,7 @@
 //! Per-query prediction time of the fast f32 path (dispatched to the CPU's vector
 //! unit, and on the baseline target) and the f64 reference path, for
 //! models of 1,000 to 4,000 support vectors in the 7-column sin/cos encoding, and of
-//! the committed models (`assets/models/*-reach.json`) from tool pose to answer
+//! the committed models (`assets/models/*-reach.json`, or those in `$REACH_MODEL_DIR`) from tool pose to answer
 //! (all poses; only those the fast path answers alone; the feature encoding alone).
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
@@ -57,7 +57,11 @@ fn bench(c: &mut Criterion) {
     g.finish();
 
     let mut g = c.benchmark_group("reach_predict");
-    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/models");
+    // REACH_MODEL_DIR: models of another directory (a candidate before it is committed).
+    let dir = std::env::var_os("REACH_MODEL_DIR").map_or_else(
+        || std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/models"),
+        std::path::PathBuf::from,
+    );
     for robot in ["indy7", "panda"] {
         let Ok(text) = std::fs::read_to_string(dir.join(format!("{robot}-reach.json"))) else {
             continue;
