@@ -18,7 +18,9 @@
 use anyhow::{Context, Result, bail};
 use geom_gjk::{ArmChecker, BatchChecker, CheckerOptions, ClearanceChecker, RobotCollider};
 use indicatif::{ProgressBar, ProgressStyle};
-use motion_rrt::{RrtConnect, RrtConnectConfig, SimplifyConfig, path_length, simplify};
+use motion_rrt::{
+    DynamicDomain, RrtConnect, RrtConnectConfig, SimplifyConfig, path_length, simplify,
+};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use serde::Serialize;
@@ -44,7 +46,7 @@ pub struct Args {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// RRT-Connect range (rad).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 2.0)]
     pub range: f64,
     /// Planning timeout per problem (ms).
     #[arg(long, default_value_t = 1000)]
@@ -74,6 +76,13 @@ pub struct Args {
     /// order).
     #[arg(long, value_enum, default_value_t = CheckerKind::Batch)]
     pub checker: CheckerKind,
+    /// Grow the smaller of the two trees (`RrtConnectConfig::balance`).
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    pub balance: bool,
+    /// Dynamic-domain radius (rad) of RRT-Connect's sampling
+    /// (`RrtConnectConfig::dynamic_domain`, smallest radius 1 rad); 0: off.
+    #[arg(long, default_value_t = 4.0)]
+    pub dynamic_domain: f64,
 }
 
 /// The planning validator of `bench-mbm`.
@@ -220,6 +229,12 @@ fn bench_file(
     let limits = robot.kinematics().joint_limits().to_vec();
     let cfg = RrtConnectConfig {
         range: args.range,
+        balance: args.balance,
+        dynamic_domain: (args.dynamic_domain > 0.0).then(|| DynamicDomain {
+            radius: args.dynamic_domain,
+            min_radius: args.dynamic_domain.min(DynamicDomain::default().min_radius),
+            ..Default::default()
+        }),
         ..Default::default()
     };
     let mut planner = RrtConnect::new(BoxSampler::new(limits), cfg)?;
@@ -280,6 +295,11 @@ fn bench_file(
                 first = Some((r, rng));
             }
         }
+        let planned_states = match &planning {
+            Planning::Clearance(c) => c.states_checked(),
+            Planning::Steps(_) => (0, 0),
+            Planning::Batch(c) => c.states_checked(),
+        };
         let Some((r, mut rng)) = first else { continue };
         let Ok(sol) = r else { continue };
         solved += 1;
@@ -295,15 +315,13 @@ fn bench_file(
         }
         if std::env::var_os("BENCH_MBM_DEBUG").is_some() {
             eprintln!(
-                "{} #{}: {:.1} us, {:?} states (bounded, exact), {} iterations, {} waypoints, fine check so far {:.0} ms",
+                "{} #{}: {:.1} us, {:?} states (bounded, exact) in {} runs, {} checks, {} iterations, {} waypoints, fine check so far {:.0} ms",
                 file.scene,
                 p.index,
                 plan_us[plan_us.len() - 1],
-                match &planning {
-                    Planning::Clearance(c) => c.states_checked(),
-                    Planning::Steps(_) => (0, 0),
-                    Planning::Batch(c) => c.states_checked(),
-                },
+                planned_states,
+                args.repeats.max(1),
+                sol.stats.checks,
                 sol.stats.iterations,
                 sol.path.len(),
                 fine_us / 1e3

@@ -14,7 +14,7 @@ pub use constrained::{
 };
 pub use constraint::{ProjectScratch, ToolLineConstraint, project};
 pub use error::{Error, Result};
-pub use rrt_connect::{RrtConnect, RrtConnectConfig};
+pub use rrt_connect::{DynamicDomain, RrtConnect, RrtConnectConfig};
 pub use simplify::{SimplifyConfig, SimplifyStats, path_length, simplify, validate_path};
 pub use timing::{
     Curve, TimingConfig, Trajectory, TrajectoryPoint, free_trajectory, parameterize,

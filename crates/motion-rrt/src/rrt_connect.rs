@@ -23,6 +23,37 @@ pub struct RrtConnectConfig {
     pub simplify: Option<SimplifyConfig>,
     /// Nodes reserved per tree up front, so that typical runs never reallocate.
     pub reserve: usize,
+    /// Grow the smaller tree: the trees take turns unless one has grown to twice the
+    /// other's size, which then waits.
+    pub balance: bool,
+    /// Dynamic-domain sampling (Yershova et al. 2005): a sample farther from its
+    /// nearest node than that node's domain radius is skipped without a check.
+    pub dynamic_domain: Option<DynamicDomain>,
+}
+
+/// Parameters of dynamic-domain sampling ([`RrtConnectConfig::dynamic_domain`]).
+///
+/// A node's domain is unbounded until an extension from it is blocked; it is then
+/// `radius`, shrinks by the factor `1 - alpha` (not below `min_radius`) at each further
+/// blocked extension and grows by `1 + alpha` at each successful one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DynamicDomain {
+    /// Radius given to a node at its first blocked extension (rad).
+    pub radius: f64,
+    /// Relative growth and shrinkage per extension.
+    pub alpha: f64,
+    /// The smallest radius (rad).
+    pub min_radius: f64,
+}
+
+impl Default for DynamicDomain {
+    fn default() -> Self {
+        Self {
+            radius: 4.0,
+            alpha: 1e-4,
+            min_radius: 1.0,
+        }
+    }
 }
 
 impl Default for RrtConnectConfig {
@@ -32,6 +63,8 @@ impl Default for RrtConnectConfig {
             direct_first: true,
             simplify: None,
             reserve: 4096,
+            balance: false,
+            dynamic_domain: None,
         }
     }
 }
@@ -47,6 +80,17 @@ impl RrtConnectConfig {
         }
         if let Some(s) = &self.simplify {
             s.validate()?;
+        }
+        if let Some(d) = &self.dynamic_domain {
+            let ok = d.radius.is_finite()
+                && d.min_radius > 0.0
+                && d.min_radius <= d.radius
+                && (0.0..1.0).contains(&d.alpha);
+            if !ok {
+                return Err(Error::BadConfig(format!(
+                    "dynamic domain needs 0 < min_radius <= radius (finite) and 0 <= alpha < 1, got {d:?}"
+                )));
+            }
         }
         Ok(())
     }
@@ -81,6 +125,8 @@ enum Extend {
     Advanced(u32),
     /// The first step was blocked.
     Trapped,
+    /// The target lies outside the nearest node's dynamic domain: nothing checked.
+    Rejected,
 }
 
 impl RrtConnect<BoxSampler> {
@@ -126,13 +172,16 @@ impl<S: StateSampler> RrtConnect<S> {
         (self.trees[0].len(), self.trees[1].len())
     }
 
-    /// Extends tree `t` from its node nearest to `target` by at most `range`.
+    /// Extends tree `t` from its node nearest to `target` (or from node `from`) by at
+    /// most `range`; `domain`: the dynamic domain of the nearest node applies.
+    #[allow(clippy::too_many_arguments)]
     fn extend(
         tree: &mut Tree,
         step: &mut [f64],
         target: &[f64],
         from: Option<u32>,
         range: f64,
+        domain: Option<&DynamicDomain>,
         validator: &dyn MotionValidator,
         stats: &mut PlanStats,
     ) -> Extend {
@@ -141,6 +190,10 @@ impl<S: StateSampler> RrtConnect<S> {
             None => tree.nearest(target),
         };
         let d = d2.sqrt();
+        let radius = tree.radius(near);
+        if domain.is_some() && d > radius {
+            return Extend::Rejected;
+        }
         let reached = d <= range;
         let near_q = tree.point(near);
         if reached {
@@ -153,7 +206,20 @@ impl<S: StateSampler> RrtConnect<S> {
         }
         stats.checks += 1;
         if validator.check_motion(near_q, step) != MotionCheck::Valid {
+            if let Some(dd) = domain {
+                let r = if radius.is_finite() {
+                    (radius * (1.0 - dd.alpha)).max(dd.min_radius)
+                } else {
+                    dd.radius
+                };
+                tree.set_radius(near, r);
+            }
             return Extend::Trapped;
+        }
+        if let Some(dd) = domain
+            && radius.is_finite()
+        {
+            tree.set_radius(near, radius * (1.0 + dd.alpha));
         }
         let i = tree.push(step, near);
         if reached {
@@ -299,11 +365,12 @@ impl<S: StateSampler> RrtConnect<S> {
                 &self.sample,
                 None,
                 range,
+                self.config.dynamic_domain.as_ref(),
                 validator,
                 stats,
             );
             let new = match grown {
-                Extend::Trapped => None,
+                Extend::Trapped | Extend::Rejected => None,
                 Extend::Advanced(i) | Extend::Reached(i) => Some(i),
             };
             if let Some(new) = new {
@@ -321,10 +388,11 @@ impl<S: StateSampler> RrtConnect<S> {
                         &self.sample,
                         from,
                         range,
+                        None,
                         validator,
                         stats,
                     ) {
-                        Extend::Trapped => break,
+                        Extend::Trapped | Extend::Rejected => break,
                         Extend::Advanced(i) => from = Some(i),
                         Extend::Reached(j) => {
                             let (path, root) = joined_path(ta, new, tb, j, a_is_start);
@@ -337,8 +405,11 @@ impl<S: StateSampler> RrtConnect<S> {
                     }
                 }
             }
-            std::mem::swap(&mut ta, &mut tb);
-            a_is_start = !a_is_start;
+            // with balancing, a tree twice the other's size waits
+            if !self.config.balance || tb.len() < 2 * ta.len() {
+                std::mem::swap(&mut ta, &mut tb);
+                a_is_start = !a_is_start;
+            }
         }
     }
 }

@@ -12,6 +12,8 @@ pub(crate) struct Tree {
     dof: usize,
     points: Vec<f64>,
     parents: Vec<u32>,
+    /// Per node: its dynamic-domain radius (`+inf`: unbounded).
+    radii: Vec<f64>,
 }
 
 impl Tree {
@@ -20,12 +22,14 @@ impl Tree {
         self.dof = dof;
         self.points.clear();
         self.parents.clear();
+        self.radii.clear();
     }
 
     /// Reserves memory for `n` more nodes.
     pub(crate) fn reserve(&mut self, n: usize) {
         self.points.reserve(n * self.dof);
         self.parents.reserve(n);
+        self.radii.reserve(n);
     }
 
     /// Number of nodes.
@@ -38,6 +42,7 @@ impl Tree {
         debug_assert_eq!(q.len(), self.dof);
         self.points.extend_from_slice(q);
         self.parents.push(parent);
+        self.radii.push(f64::INFINITY);
         (self.parents.len() - 1) as u32
     }
 
@@ -45,6 +50,16 @@ impl Tree {
     pub(crate) fn point(&self, i: u32) -> &[f64] {
         let i = i as usize * self.dof;
         &self.points[i..i + self.dof]
+    }
+
+    /// The dynamic-domain radius of node `i` (`+inf` until an extension from it failed).
+    pub(crate) fn radius(&self, i: u32) -> f64 {
+        self.radii[i as usize]
+    }
+
+    /// Sets the dynamic-domain radius of node `i`.
+    pub(crate) fn set_radius(&mut self, i: u32, r: f64) {
+        self.radii[i as usize] = r;
     }
 
     /// The parent of node `i` ([`ROOT`] for a root).
