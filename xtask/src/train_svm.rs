@@ -1000,7 +1000,7 @@ fn train_model(
             train_s: Some(train_s),
             notes: format!(
                 "labels: IK ({} collision-free tries, 20 restarts) + RRT-Connect from home, \
-                 {} ms timeout, up to {} passes, self-collision only, {};  poses uniform in a ball of 1.1x reach \
+                 {} ms timeout, up to {} passes, self-collision only, {}; poses uniform in a ball of 1.1x reach \
                  about the shoulder, uniform orientation; sampler seed {}; \
                  encodings and azimuth weights compared by {}-fold CV on {} samples, \
                  azimuth weight {} (folded into the scaler), fine grid on {} samples for each of the {} best coarse candidates, the best by fine CV kept",
