@@ -121,6 +121,46 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         valid += usize::from(a);
     }
     println!("random states: all three agree on {agree}/{n} ({valid} valid)");
+    // the batch checker on random segments of at most 2 rad from valid states: the
+    // cost per check_motion and per bounded state
+    let mut segs = Vec::new();
+    while segs.len() < 400 {
+        let a: Vec<f64> = lim
+            .iter()
+            .map(|l| l.lower + rnd() * (l.upper - l.lower))
+            .collect();
+        if !checker.is_valid(&a) {
+            continue;
+        }
+        let d: Vec<f64> = a.iter().map(|_| rnd() - 0.5).collect();
+        let len = d.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-9);
+        let f = 2.0 * rnd() / len;
+        let b: Vec<f64> = a
+            .iter()
+            .zip(&d)
+            .zip(&lim)
+            .map(|((x, dx), l)| (x + f * dx).clamp(l.lower, l.upper))
+            .collect();
+        segs.push((a, b));
+    }
+    let before = batch.states_checked();
+    let reps = 20;
+    let t0 = Instant::now();
+    let mut ok = 0;
+    for _ in 0..reps {
+        for (a, b) in &segs {
+            ok += usize::from(batch.check_motion(a, b).is_valid());
+        }
+    }
+    let us = t0.elapsed().as_secs_f64() * 1e6 / (reps * segs.len()) as f64;
+    let after = batch.states_checked();
+    let states = (after.0 - before.0) as f64 / (reps * segs.len()) as f64;
+    println!(
+        "batch on {} random segments (<= 2 rad): {us:.2} us per check_motion, {states:.1} states each, {:.0} ns per state, {:.0} % valid",
+        segs.len(),
+        1e3 * us / states,
+        100.0 * ok as f64 / (reps * segs.len()) as f64
+    );
     Ok(())
 }
 
