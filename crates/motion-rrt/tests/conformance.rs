@@ -3,41 +3,43 @@
 use motion_rrt::{RrtConnect, RrtConnectConfig, SimplifyConfig};
 use tamp_core::JointLimits;
 use tamp_core::planning::BoxSampler;
-use tamp_core::testing::{PlannerCase, PlannerSuite};
+use tamp_core::testing::{PlannerCase, PlannerReport, PlannerSuite};
 
 fn limits(n: usize) -> Vec<JointLimits> {
     vec![JointLimits::new(-1.0, 1.0); n]
 }
 
+/// An RRT-Connect in the disc-wall square.
+fn planner(cfg: RrtConnectConfig) -> RrtConnect {
+    RrtConnect::new(BoxSampler::new(limits(2)), cfg).expect("valid config")
+}
+
+/// The conformance suite on the disc wall for an RRT-Connect with `cfg`.
+fn disc_wall_suite(cfg: RrtConnectConfig) -> PlannerReport {
+    PlannerSuite::default()
+        .run(&mut planner(cfg), &PlannerCase::disc_wall())
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
 #[test]
 fn rrt_connect_passes_the_conformance_suite() {
-    let case = PlannerCase::disc_wall();
-    let cfg = RrtConnectConfig {
+    let r = disc_wall_suite(RrtConnectConfig {
         range: 0.3,
         ..Default::default()
-    };
-    let mut p = RrtConnect::new(BoxSampler::new(limits(2)), cfg).expect("valid config");
-    let r = PlannerSuite::default()
-        .run(&mut p, &case)
-        .unwrap_or_else(|e| panic!("{e}"));
+    });
     assert!(r.first.stats.iterations > 0);
 }
 
 #[test]
 fn rrt_connect_with_simplification_passes_the_conformance_suite() {
-    let case = PlannerCase::disc_wall();
-    let cfg = RrtConnectConfig {
+    disc_wall_suite(RrtConnectConfig {
         range: 0.3,
         simplify: Some(SimplifyConfig {
             smoothing_passes: 2,
             ..Default::default()
         }),
         ..Default::default()
-    };
-    let mut p = RrtConnect::new(BoxSampler::new(limits(2)), cfg).expect("valid config");
-    PlannerSuite::default()
-        .run(&mut p, &case)
-        .unwrap_or_else(|e| panic!("{e}"));
+    });
 }
 
 #[test]
@@ -60,8 +62,7 @@ fn projected_rrt_connect_passes_the_constrained_conformance_suite() {
 #[test]
 fn balanced_dynamic_domain_rrt_connect_passes_the_conformance_suite() {
     use motion_rrt::DynamicDomain;
-    let case = PlannerCase::disc_wall();
-    let cfg = RrtConnectConfig {
+    let r = disc_wall_suite(RrtConnectConfig {
         range: 0.3,
         balance: true,
         // domains smaller than the square: blocked nodes near the wall stop drawing
@@ -72,11 +73,7 @@ fn balanced_dynamic_domain_rrt_connect_passes_the_conformance_suite() {
             min_radius: 0.2,
         }),
         ..Default::default()
-    };
-    let mut p = RrtConnect::new(BoxSampler::new(limits(2)), cfg).expect("valid config");
-    let r = PlannerSuite::default()
-        .run(&mut p, &case)
-        .unwrap_or_else(|e| panic!("{e}"));
+    });
     assert!(r.first.stats.iterations > 0);
 }
 
@@ -93,7 +90,7 @@ fn dynamic_domain_skips_samples_without_checking_them() {
             dynamic_domain: dd,
             ..Default::default()
         };
-        let mut p = RrtConnect::new(BoxSampler::new(limits(2)), cfg).expect("valid config");
+        let mut p = planner(cfg);
         let mut rng = <rand_pcg::Pcg64 as rand::SeedableRng>::seed_from_u64(7);
         let e = p
             .solve(
@@ -166,7 +163,7 @@ fn balancing_grows_the_smaller_tree() {
             balance,
             ..Default::default()
         };
-        let mut p = RrtConnect::new(BoxSampler::new(limits(2)), cfg).expect("valid config");
+        let mut p = planner(cfg);
         let mut rng = <rand_pcg::Pcg64 as rand::SeedableRng>::seed_from_u64(3);
         let r = p.solve(
             &case.unsolvable,
