@@ -296,7 +296,10 @@ impl FeasibilityPredictor for ReachPredictor {
 pub enum AnswerPath {
     /// The fast f32 path, whose error bound could not change the sign.
     Fast,
-    /// The f64 reference path (the fast path's bound straddled the threshold).
+    /// The fast path with f64 exponents ([`crate::FastRbf::decision_refined`]),
+    /// whose tighter bound could not change the sign where the fast path's could.
+    Refined,
+    /// The f64 reference path (both bounds straddled the threshold).
     Reference,
 }
 
@@ -304,23 +307,29 @@ impl ReachPredictor {
     /// The answer and margin for an encoded (unscaled) input, with the same label
     /// as the f64 reference path on every input: the fast path answers when its
     /// error bound ([`crate::FastRbf::decision_bounded`]) cannot change the side
-    /// of the threshold, the reference path otherwise.
+    /// of the threshold, else the refined path when its bound
+    /// ([`crate::FastRbf::decision_refined`]) cannot, the reference path otherwise.
     pub fn predict_encoded(&self, x: &[f64]) -> (Prediction, AnswerPath) {
-        let fast = self.fast.decision_bounded(x);
-        if fast.decides(self.threshold) {
-            let margin = fast.value - self.threshold;
-            let p = Prediction {
+        let answer = |d: crate::BoundedDecision| {
+            let margin = d.value - self.threshold;
+            Prediction {
                 feasible: margin > 0.0,
                 margin,
-            };
-            return (p, AnswerPath::Fast);
-        }
-        let margin = self.decision_reference_encoded(x) - self.threshold;
-        let p = Prediction {
-            feasible: margin > 0.0,
-            margin,
+            }
         };
-        (p, AnswerPath::Reference)
+        let fast = self.fast.decision_bounded(x);
+        if fast.decides(self.threshold) {
+            return (answer(fast), AnswerPath::Fast);
+        }
+        let refined = self.fast.decision_refined(x);
+        if refined.decides(self.threshold) {
+            return (answer(refined), AnswerPath::Refined);
+        }
+        let reference = crate::BoundedDecision {
+            value: self.decision_reference_encoded(x),
+            error_bound: 0.0,
+        };
+        (answer(reference), AnswerPath::Reference)
     }
 
     /// [`FeasibilityPredictor::predict`] and which path answered: the label is

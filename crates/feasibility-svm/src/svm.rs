@@ -346,6 +346,15 @@ pub struct FastRbf {
     group_norm: Vec<f64>,
     /// `sum |coef_i|` (f32 coefficients).
     l1: f64,
+    /// [`FastRbf::decision_refined`]'s copies in f64: `sv`, `coef`, `in_scale`,
+    /// `in_mean`, and `sum |coef_i|` of the f64 coefficients.
+    sv64: Vec<f64>,
+    coef64: Vec<f64>,
+    in_scale64: Vec<f64>,
+    in_mean64: Vec<f64>,
+    l1_64: f64,
+    /// The largest `|s'_i|` (f64).
+    max_norm64: f64,
 }
 
 impl FastRbf {
@@ -373,6 +382,11 @@ impl FastRbf {
                 (scaled, sq, *c as f32)
             })
             .collect();
+        let rows64: Vec<Vec<f64>> = svm
+            .support_vectors()
+            .chunks_exact(dim)
+            .map(|row| row.iter().map(|v| v * s).collect())
+            .collect();
         // Positive coefficients first, then negative ones, each sorted by norm
         // (ties by index: deterministic); the negative ones start a new group, so
         // that every group's terms share a sign and |lane sum| = sum of |terms|.
@@ -389,6 +403,8 @@ impl FastRbf {
         let stride = (dim + 1) * LANES;
         let mut sv = vec![0.0f32; blocks * stride];
         let mut coef = vec![0.0f32; blocks * LANES];
+        let mut sv64 = vec![0.0f64; blocks * stride];
+        let mut coef64 = vec![0.0f64; blocks * LANES];
         let mut group_norm = vec![0.0f64; blocks / FLUSH_BLOCKS];
         let placed = pos
             .iter()
@@ -402,11 +418,26 @@ impl FastRbf {
             }
             sv[b * stride + dim * LANES + l] = -*sq as f32;
             coef[i] = *c;
+            for (k, v) in rows64[src].iter().enumerate() {
+                sv64[b * stride + k * LANES + l] = *v;
+            }
+            sv64[b * stride + dim * LANES + l] = -rows64[src].iter().map(|v| v * v).sum::<f64>();
+            coef64[i] = svm.coef()[src];
             let g = &mut group_norm[b / FLUSH_BLOCKS];
             *g = g.max(sq.sqrt() * (1.0 + 1e-12));
         }
         let l1 = coef.iter().map(|c| f64::from(c.abs())).sum();
+        let l1_64 = coef64.iter().map(|c| c.abs()).sum();
         Ok(Self {
+            sv64,
+            coef64,
+            in_scale64: scaler.scale.iter().map(|sc| s / sc).collect(),
+            in_mean64: scaler.mean.clone(),
+            l1_64,
+            max_norm64: rows64
+                .iter()
+                .map(|r| r.iter().map(|v| v * v).sum::<f64>().sqrt() * (1.0 + 1e-12))
+                .fold(0.0, f64::max),
             dim,
             blocks,
             sv,
@@ -461,6 +492,92 @@ impl FastRbf {
     /// When `x` is shorter than `dim`.
     pub fn decision_baseline(&self, x: &[f64]) -> BoundedDecision {
         self.decision_lanes(x)
+    }
+
+    /// The decision value with exponents in f64 and the kernel by the f32 polynomial
+    /// of the fast path, and a bound on its distance from the f64 reference: slower
+    /// than [`FastRbf::decision_bounded`] (f64 lanes) but with a bound one or two
+    /// orders of magnitude tighter, for the inputs whose sign the fast path cannot
+    /// certify (dispatched like it).
+    ///
+    /// Bound: the f64 exponent `t_i` is within `1e-13 (1 + (|z'| + |s'_i|)^2)` of the
+    /// exact one (a few f64 roundings of terms of that size), rounding it to f32 adds
+    /// `|t_i| 2^-24`, and [`exp2_lanes`] adds its [`EXP2_REL_ERROR`]; so each term is
+    /// within a known fraction of `|coef_i| k_i` of the reference's term, and the f64
+    /// sums and the reference's own rounding stay far below `1e-9 sum |coef_i| k_i`.
+    ///
+    /// # Panics
+    /// When `x` is shorter than `dim`.
+    pub fn decision_refined(&self, x: &[f64]) -> BoundedDecision {
+        static ARCH: std::sync::LazyLock<pulp::Arch> = std::sync::LazyLock::new(pulp::Arch::new);
+        ARCH.dispatch(Refine { rbf: self, x })
+    }
+
+    #[inline(always)]
+    fn refined_lanes(&self, x: &[f64]) -> BoundedDecision {
+        let dim = self.dim;
+        let mut z2 = [0.0f64; crate::MAX_ENCODED_DIM];
+        let mut zz = 0.0f64;
+        for (k, xk) in x[..dim].iter().enumerate() {
+            let z = (xk - self.in_mean64[k]) * self.in_scale64[k];
+            zz += z * z;
+            z2[k] = 2.0 * z;
+        }
+        let z2 = &z2[..dim];
+        // The exponent's own f64 error, for every support vector at once
+        // (|z'| + |s'_i| <= |z'| + max |s'|).
+        let r = zz.sqrt() + self.max_norm64;
+        let d0 = 1e-13 * (1.0 + r * r);
+        // Per term: |error| <= |v| (rel / (1 - rel)) with rel = y (1 + y) (1 + E) + E,
+        // y = ln 2 (|t| 2^-24 + d0); for y <= 0.01 that is at most
+        // |v| (1.05 y + 1.03 E) = |v| (a |t| + b). (Exponents below -125 give terms of
+        // at most 2^-124 |coef|, counted separately.)
+        let ln2 = std::f64::consts::LN_2;
+        let (a, b) = (1.05 * ln2 * U32, 1.05 * ln2 * d0 + 1.03 * EXP2_REL_ERROR);
+        let mut total = [0.0f64; LANES];
+        let mut abs_total = [0.0f64; LANES];
+        let mut err = [0.0f64; LANES];
+        let stride = (dim + 1) * LANES;
+        for (block, coef) in self
+            .sv64
+            .chunks_exact(stride)
+            .zip(self.coef64.chunks_exact(LANES))
+        {
+            let (cols, w) = block.split_at(dim * LANES);
+            let mut t = [0.0f64; LANES];
+            for l in 0..LANES {
+                t[l] = w[l] - zz;
+            }
+            for (col, &zk) in cols.chunks_exact(LANES).zip(z2) {
+                for l in 0..LANES {
+                    t[l] += col[l] * zk;
+                }
+            }
+            let mut t32 = [0.0f32; LANES];
+            for l in 0..LANES {
+                t32[l] = t[l] as f32;
+            }
+            let e = exp2_lanes(&t32);
+            for l in 0..LANES {
+                let v = coef[l] * f64::from(e[l]);
+                total[l] += v;
+                abs_total[l] += v.abs();
+                err[l] += v.abs() * (a * t[l].abs() + b);
+            }
+        }
+        let (total, err, abs_total) = (tree_sum(total), tree_sum(err), tree_sum(abs_total));
+        // |t| <= 126 where the linearised bound is used: y <= ln 2 (126 2^-24 + d0)
+        let ok = ln2 * (126.0 * U32 + d0) <= 0.01 && zz.is_finite();
+        let error_bound = err * (1.0 + 1e-6) + 1e-9 * abs_total + self.l1_64 * 2f64.powi(-123);
+        let value = total + self.bias;
+        BoundedDecision {
+            value,
+            error_bound: if ok && value.is_finite() && error_bound.is_finite() {
+                error_bound + 1e-15 * self.bias.abs()
+            } else {
+                f64::INFINITY
+            },
+        }
     }
 
     /// The body of [`FastRbf::decision_bounded`], inlined into whichever target it
@@ -583,6 +700,21 @@ impl pulp::WithSimd for Decide<'_> {
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> BoundedDecision {
         self.rbf.decision_lanes(self.x)
+    }
+}
+
+/// [`FastRbf::decision_refined`] as a [`pulp::WithSimd`] operation (see [`Decide`]).
+struct Refine<'a> {
+    rbf: &'a FastRbf,
+    x: &'a [f64],
+}
+
+impl pulp::WithSimd for Refine<'_> {
+    type Output = BoundedDecision;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> BoundedDecision {
+        self.rbf.refined_lanes(self.x)
     }
 }
 
@@ -711,13 +843,19 @@ mod tests {
             let scaler = Scaler::new(mean, scale).unwrap();
             let fast = FastRbf::new(&svm, &scaler).unwrap();
             let (mut worst_ratio, mut decided, mut worst_rel) = (0.0f64, 0, 0.0f64);
+            let (mut refined_decided, mut worst_rel_refined) = (0, 0.0f64);
             for q in 0..2000 {
                 let spread = [0.5, 2.0, 6.0][q % 3];
                 let x: Vec<f64> = (0..dim).map(|_| spread * lcg(&mut state)).collect();
                 let mut z = x.clone();
                 scaler.apply(&mut z);
                 let want = svm.decision(&z);
-                for got in [fast.decision_bounded(&x), fast.decision_baseline(&x)] {
+                let refined = fast.decision_refined(&x);
+                for got in [
+                    fast.decision_bounded(&x),
+                    fast.decision_baseline(&x),
+                    refined,
+                ] {
                     let diff = (got.value - want).abs();
                     assert!(
                         diff <= got.error_bound,
@@ -744,9 +882,26 @@ mod tests {
                 // (Far from every support vector the bias's rounding dominates.)
                 if spread < 6.0 && abs > 1e-6 {
                     worst_rel = worst_rel.max(b.error_bound / abs);
+                    worst_rel_refined = worst_rel_refined.max(refined.error_bound / abs);
                 }
                 decided += usize::from(b.decides(0.0));
+                refined_decided += usize::from(refined.decides(0.0));
+                // the refined bound is the tighter one
+                assert!(
+                    refined.error_bound <= b.error_bound,
+                    "n {n}: refined bound {} above the fast path's {}",
+                    refined.error_bound,
+                    b.error_bound
+                );
             }
+            eprintln!(
+                "n {n}: refined bound / sum |terms| up to {worst_rel_refined:.2e}, {refined_decided} of 2000 decided"
+            );
+            assert!(
+                worst_rel_refined < 1e-5,
+                "n {n}: refined bound up to {worst_rel_refined} of the terms"
+            );
+            assert!(refined_decided >= decided);
             eprintln!(
                 "n {n}: worst |error| / bound {worst_ratio:.3}, bound / sum |terms| up to {worst_rel:.2e}, {decided} of 2000 decided"
             );
@@ -761,6 +916,7 @@ mod tests {
         let fast = FastRbf::new(&svm, &Scaler::new(vec![0.0; 2], vec![1.0; 2]).unwrap()).unwrap();
         for x in [[f64::NAN, 0.0], [1e300, 0.0], [f64::INFINITY, 1.0]] {
             assert!(!fast.decision_bounded(&x).decides(0.0), "{x:?}");
+            assert!(!fast.decision_refined(&x).decides(0.0), "{x:?}");
         }
     }
 
