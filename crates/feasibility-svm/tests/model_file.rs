@@ -115,7 +115,7 @@ fn committed_models_fast_and_reference_paths_agree_on_every_label() {
         let p = ReachPredictor::from_json(&text).unwrap();
         assert_eq!(p.model().robot, robot);
         let mut state = 42;
-        let (mut feasible, mut worst, mut slow) = (0, 0.0f64, 0);
+        let (mut feasible, mut worst, mut slow, mut refined) = (0, 0.0f64, 0, 0);
         for _ in 0..5000 {
             let pose = random_pose(&mut state);
             let fast = p.decision(&pose);
@@ -130,9 +130,12 @@ fn committed_models_fast_and_reference_paths_agree_on_every_label() {
             );
             assert_eq!(pred.feasible, p.predict(&pose).feasible);
             slow += usize::from(path == AnswerPath::Reference);
+            refined += usize::from(path == AnswerPath::Refined);
             feasible += usize::from(reference > 0.0);
         }
-        eprintln!("{robot}: {slow} of 5000 answers needed the reference path");
+        eprintln!(
+            "{robot}: {refined} of 5000 answers needed the refined path, {slow} the reference path"
+        );
         assert!(
             slow < 500,
             "{robot}: {slow} of 5000 answers needed the reference path"
