@@ -482,7 +482,11 @@ impl FastRbf {
     /// When `x` is shorter than `dim`.
     pub fn decision_bounded(&self, x: &[f64]) -> BoundedDecision {
         static ARCH: std::sync::LazyLock<pulp::Arch> = std::sync::LazyLock::new(pulp::Arch::new);
-        ARCH.dispatch(Decide { rbf: self, x })
+        ARCH.dispatch(Decide {
+            rbf: self,
+            x,
+            refined: false,
+        })
     }
 
     /// [`FastRbf::decision_bounded`] on the baseline target only (no run-time
@@ -510,7 +514,11 @@ impl FastRbf {
     /// When `x` is shorter than `dim`.
     pub fn decision_refined(&self, x: &[f64]) -> BoundedDecision {
         static ARCH: std::sync::LazyLock<pulp::Arch> = std::sync::LazyLock::new(pulp::Arch::new);
-        ARCH.dispatch(Refine { rbf: self, x })
+        ARCH.dispatch(Decide {
+            rbf: self,
+            x,
+            refined: true,
+        })
     }
 
     #[inline(always)]
@@ -686,12 +694,14 @@ impl FastRbf {
     }
 }
 
-/// [`FastRbf::decision_bounded`] as a [`pulp::WithSimd`] operation: a plain struct
-/// with an always-inlined body, so that the whole lane loop is compiled inside
-/// pulp's target-feature functions (a closure would stay a call to baseline code).
+/// [`FastRbf::decision_bounded`] (or, with `refined`, [`FastRbf::decision_refined`])
+/// as a [`pulp::WithSimd`] operation: a plain struct with an always-inlined body, so
+/// that the whole lane loop is compiled inside pulp's target-feature functions (a
+/// closure would stay a call to baseline code).
 struct Decide<'a> {
     rbf: &'a FastRbf,
     x: &'a [f64],
+    refined: bool,
 }
 
 impl pulp::WithSimd for Decide<'_> {
@@ -699,22 +709,11 @@ impl pulp::WithSimd for Decide<'_> {
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> BoundedDecision {
-        self.rbf.decision_lanes(self.x)
-    }
-}
-
-/// [`FastRbf::decision_refined`] as a [`pulp::WithSimd`] operation (see [`Decide`]).
-struct Refine<'a> {
-    rbf: &'a FastRbf,
-    x: &'a [f64],
-}
-
-impl pulp::WithSimd for Refine<'_> {
-    type Output = BoundedDecision;
-
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) -> BoundedDecision {
-        self.rbf.refined_lanes(self.x)
+        if self.refined {
+            self.rbf.refined_lanes(self.x)
+        } else {
+            self.rbf.decision_lanes(self.x)
+        }
     }
 }
 
