@@ -526,16 +526,21 @@ impl FastRbf {
         let dim = self.dim;
         let mut z2 = [0.0f64; crate::MAX_ENCODED_DIM];
         let mut zz = 0.0f64;
+        // size of the inputs behind z' (their rounding does not shrink with z')
+        let mut size = 0.0f64;
         for (k, xk) in x[..dim].iter().enumerate() {
             let z = (xk - self.in_mean64[k]) * self.in_scale64[k];
             zz += z * z;
             z2[k] = 2.0 * z;
+            size += (xk.abs() + self.in_mean64[k].abs()) * self.in_scale64[k].abs();
         }
         let z2 = &z2[..dim];
         // The exponent's own f64 error, for every support vector at once
-        // (|z'| + |s'_i| <= |z'| + max |s'|).
+        // (|z'| + |s'_i| <= |z'| + max |s'|): the sum's rounding, and the rounding of
+        // z' and s' (a few ulps of `size` and of max |s'|) times |d t / d z'| <= 2 r
+        // (conservative: the reference rounds `x - mean` the same way).
         let r = zz.sqrt() + self.max_norm64;
-        let d0 = 1e-13 * (1.0 + r * r);
+        let d0 = 1e-13 * (1.0 + r * r) + 2e-15 * r * (size + self.max_norm64);
         // Per term: |error| <= |v| (rel / (1 - rel)) with rel = y (1 + y) (1 + E) + E,
         // y = ln 2 (|t| 2^-24 + d0); for y <= 0.01 that is at most
         // |v| (1.05 y + 1.03 E) = |v| (a |t| + b). (Exponents below -125 give terms of
@@ -916,6 +921,34 @@ mod tests {
         for x in [[f64::NAN, 0.0], [1e300, 0.0], [f64::INFINITY, 1.0]] {
             assert!(!fast.decision_bounded(&x).decides(0.0), "{x:?}");
             assert!(!fast.decision_refined(&x).decides(0.0), "{x:?}");
+        }
+    }
+
+    /// Inputs far from zero but near the scaler's mean (their rounding does not
+    /// shrink with the scaled input): both bounds still hold.
+    #[test]
+    fn bounds_hold_for_inputs_near_a_large_mean() {
+        let mut state = 5u64;
+        let dim = 3;
+        let sv: Vec<f64> = (0..200 * dim).map(|_| 2.0 * lcg(&mut state)).collect();
+        let coef: Vec<f64> = (0..200).map(|_| 50.0 * lcg(&mut state)).collect();
+        let svm = RbfSvm::new(dim, 0.3, sv, coef, 0.5).unwrap();
+        let mean = vec![1e6, -2e6, 5e5];
+        let scaler = Scaler::new(mean.clone(), vec![1.0, 2.0, 0.5]).unwrap();
+        let fast = FastRbf::new(&svm, &scaler).unwrap();
+        for _ in 0..2000 {
+            let x: Vec<f64> = mean.iter().map(|m| m + 2.0 * lcg(&mut state)).collect();
+            let mut z = x.clone();
+            scaler.apply(&mut z);
+            let want = svm.decision(&z);
+            for got in [fast.decision_bounded(&x), fast.decision_refined(&x)] {
+                assert!(
+                    (got.value - want).abs() <= got.error_bound,
+                    "{} vs {want}, bound {}",
+                    got.value,
+                    got.error_bound
+                );
+            }
         }
     }
 
