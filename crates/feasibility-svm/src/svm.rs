@@ -286,7 +286,7 @@ fn gamma_n(n: usize) -> f64 {
 /// Blocks of [`LANES`] support vectors summed in f32 before the partial sums are
 /// added to the f64 total: the f32 rounding of a lane's sum grows with the number of
 /// terms in it, and the error bound is accumulated per group of this many blocks.
-const FLUSH_BLOCKS: usize = 4;
+const FLUSH_BLOCKS: usize = 8;
 
 /// A fast-path decision value and a bound on its distance from the f64 reference
 /// ([`RbfSvm::decision`]) of the same model and input.
@@ -342,8 +342,9 @@ pub struct FastRbf {
     in_scale: Vec<f32>,
     /// `mean_k`.
     in_mean: Vec<f32>,
-    /// Per group of [`FLUSH_BLOCKS`] blocks: the largest `|s'_i|` in it (rounded up).
-    group_norm: Vec<f64>,
+    /// Groups of up to [`FLUSH_BLOCKS`] blocks whose coefficients share a sign:
+    /// first block, end block, and the largest `|s'_i|` in it (rounded up).
+    groups: Vec<(usize, usize, f64)>,
     /// `sum |coef_i|` (f32 coefficients).
     l1: f64,
     /// [`FastRbf::decision_refined`]'s copies in f64: `sv`, `coef`, `in_scale`,
@@ -396,16 +397,22 @@ impl FastRbf {
         let (mut pos, mut neg): (Vec<usize>, Vec<usize>) = (0..n).partition(|&i| rows[i].2 >= 0.0);
         by_norm(&mut pos);
         by_norm(&mut neg);
-        let group = LANES * FLUSH_BLOCKS;
-        let neg_start = pos.len().div_ceil(group) * group;
-        let slots = (neg_start + neg.len()).div_ceil(group).max(1) * group;
-        let blocks = slots / LANES;
+        // Each sign's support vectors fill whole blocks; its blocks form groups of
+        // up to FLUSH_BLOCKS.
+        let (pos_blocks, neg_blocks) = (pos.len().div_ceil(LANES), neg.len().div_ceil(LANES));
+        let neg_start = pos_blocks * LANES;
+        let blocks = (pos_blocks + neg_blocks).max(1);
+        let mut groups: Vec<(usize, usize, f64)> = Vec::new();
+        for (first, count) in [(0, pos_blocks), (pos_blocks, neg_blocks)] {
+            for g in (first..first + count).step_by(FLUSH_BLOCKS) {
+                groups.push((g, (g + FLUSH_BLOCKS).min(first + count), 0.0));
+            }
+        }
         let stride = (dim + 1) * LANES;
         let mut sv = vec![0.0f32; blocks * stride];
         let mut coef = vec![0.0f32; blocks * LANES];
         let mut sv64 = vec![0.0f64; blocks * stride];
         let mut coef64 = vec![0.0f64; blocks * LANES];
-        let mut group_norm = vec![0.0f64; blocks / FLUSH_BLOCKS];
         let placed = pos
             .iter()
             .enumerate()
@@ -423,8 +430,9 @@ impl FastRbf {
             }
             sv64[b * stride + dim * LANES + l] = -rows64[src].iter().map(|v| v * v).sum::<f64>();
             coef64[i] = svm.coef()[src];
-            let g = &mut group_norm[b / FLUSH_BLOCKS];
-            *g = g.max(sq.sqrt() * (1.0 + 1e-12));
+            if let Some(g) = groups.iter_mut().find(|g| g.0 <= b && b < g.1) {
+                g.2 = g.2.max(sq.sqrt() * (1.0 + 1e-12));
+            }
         }
         let l1 = coef.iter().map(|c| f64::from(c.abs())).sum();
         let l1_64 = coef64.iter().map(|c| c.abs()).sum();
@@ -445,7 +453,7 @@ impl FastRbf {
             bias: svm.bias(),
             in_scale: scaler.scale.iter().map(|sc| (s / sc) as f32).collect(),
             in_mean: scaler.mean.iter().map(|m| *m as f32).collect(),
-            group_norm,
+            groups,
             l1,
         })
     }
@@ -473,19 +481,33 @@ impl FastRbf {
     /// Decision value of an *unscaled* encoded input `x` (length `dim`) and a bound
     /// on its distance from the f64 reference path on the same input.
     ///
-    /// The lane loops are compiled twice: for the baseline target and for the
-    /// widest vector instructions the CPU reports at run time (AVX-512 or AVX2 on
-    /// x86-64, chosen once by [`pulp::Arch`]); both do the same operations in the
-    /// same order (no fused multiply-adds), so they give the same sums.
+    /// Where the CPU has AVX-512 (checked once), an explicit AVX-512 kernel runs the
+    /// inner loop with fused multiply-adds and `vscalefps`. Elsewhere the portable
+    /// lane loops run, compiled for the widest vector instructions the CPU reports
+    /// (AVX2 on x86-64, chosen once by [`pulp::Arch`]) or for the baseline target
+    /// ([`FastRbf::decision_baseline`]). Fused operations round less than the
+    /// portable loops' separate ones, so the error bound holds for each; their
+    /// values differ in the last bits.
     ///
     /// # Panics
     /// When `x` is shorter than `dim`.
     pub fn decision_bounded(&self, x: &[f64]) -> BoundedDecision {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = avx512::v4() {
+            return pulp::Simd::vectorize(
+                simd,
+                Decide {
+                    rbf: self,
+                    x,
+                    lanes: Lanes::Avx512(avx512::Kernel(simd)),
+                },
+            );
+        }
         static ARCH: std::sync::LazyLock<pulp::Arch> = std::sync::LazyLock::new(pulp::Arch::new);
         ARCH.dispatch(Decide {
             rbf: self,
             x,
-            refined: false,
+            lanes: Lanes::Portable,
         })
     }
 
@@ -495,7 +517,16 @@ impl FastRbf {
     /// # Panics
     /// When `x` is shorter than `dim`.
     pub fn decision_baseline(&self, x: &[f64]) -> BoundedDecision {
-        self.decision_lanes(x)
+        self.decision_lanes(x, Portable)
+    }
+
+    /// [`FastRbf::decision_refined`] by the portable lane loops on the baseline
+    /// target only: for comparing the two.
+    ///
+    /// # Panics
+    /// When `x` is shorter than `dim`.
+    pub fn decision_refined_baseline(&self, x: &[f64]) -> BoundedDecision {
+        self.refined_lanes(x, Portable)
     }
 
     /// The decision value with exponents in f64 and the kernel by the f32 polynomial
@@ -503,6 +534,9 @@ impl FastRbf {
     /// than [`FastRbf::decision_bounded`] (f64 lanes) but with a bound one or two
     /// orders of magnitude tighter, for the inputs whose sign the fast path cannot
     /// certify (dispatched like it).
+    ///
+    /// Where the CPU has AVX-512 the exponential is evaluated in f64 lanes by the
+    /// same polynomial (no rounding of `t_i` to f32, which the bound still counts).
     ///
     /// Bound: the f64 exponent `t_i` is within `1e-13 (1 + (|z'| + |s'_i|)^2)` of the
     /// exact one (a few f64 roundings of terms of that size), rounding it to f32 adds
@@ -513,16 +547,27 @@ impl FastRbf {
     /// # Panics
     /// When `x` is shorter than `dim`.
     pub fn decision_refined(&self, x: &[f64]) -> BoundedDecision {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = avx512::v4() {
+            return pulp::Simd::vectorize(
+                simd,
+                Decide {
+                    rbf: self,
+                    x,
+                    lanes: Lanes::RefinedAvx512(avx512::Kernel(simd)),
+                },
+            );
+        }
         static ARCH: std::sync::LazyLock<pulp::Arch> = std::sync::LazyLock::new(pulp::Arch::new);
         ARCH.dispatch(Decide {
             rbf: self,
             x,
-            refined: true,
+            lanes: Lanes::Refined,
         })
     }
 
     #[inline(always)]
-    fn refined_lanes(&self, x: &[f64]) -> BoundedDecision {
+    fn refined_lanes<K: GroupKernel>(&self, x: &[f64], kernel: K) -> BoundedDecision {
         let dim = self.dim;
         let mut z2 = [0.0f64; crate::MAX_ENCODED_DIM];
         let mut zz = 0.0f64;
@@ -547,38 +592,8 @@ impl FastRbf {
         // at most 2^-124 |coef|, counted separately.)
         let ln2 = std::f64::consts::LN_2;
         let (a, b) = (1.05 * ln2 * U32, 1.05 * ln2 * d0 + 1.03 * EXP2_REL_ERROR);
-        let mut total = [0.0f64; LANES];
-        let mut abs_total = [0.0f64; LANES];
-        let mut err = [0.0f64; LANES];
-        let stride = (dim + 1) * LANES;
-        for (block, coef) in self
-            .sv64
-            .chunks_exact(stride)
-            .zip(self.coef64.chunks_exact(LANES))
-        {
-            let (cols, w) = block.split_at(dim * LANES);
-            let mut t = [0.0f64; LANES];
-            for l in 0..LANES {
-                t[l] = w[l] - zz;
-            }
-            for (col, &zk) in cols.chunks_exact(LANES).zip(z2) {
-                for l in 0..LANES {
-                    t[l] += col[l] * zk;
-                }
-            }
-            let mut t32 = [0.0f32; LANES];
-            for l in 0..LANES {
-                t32[l] = t[l] as f32;
-            }
-            let e = exp2_lanes(&t32);
-            for l in 0..LANES {
-                let v = coef[l] * f64::from(e[l]);
-                total[l] += v;
-                abs_total[l] += v.abs();
-                err[l] += v.abs() * (a * t[l].abs() + b);
-            }
-        }
-        let (total, err, abs_total) = (tree_sum(total), tree_sum(err), tree_sum(abs_total));
+        let [total, abs_total, abs_t] = kernel.refined_sums(&self.sv64, &self.coef64, zz, z2);
+        let err = a * abs_t + b * abs_total;
         // |t| <= 126 where the linearised bound is used: y <= ln 2 (126 2^-24 + d0)
         let ok = ln2 * (126.0 * U32 + d0) <= 0.01 && zz.is_finite();
         let error_bound = err * (1.0 + 1e-6) + 1e-9 * abs_total + self.l1_64 * 2f64.powi(-123);
@@ -596,7 +611,7 @@ impl FastRbf {
     /// The body of [`FastRbf::decision_bounded`], inlined into whichever target it
     /// is compiled for.
     #[inline(always)]
-    fn decision_lanes(&self, x: &[f64]) -> BoundedDecision {
+    fn decision_lanes<K: GroupKernel>(&self, x: &[f64], kernel: K) -> BoundedDecision {
         let dim = self.dim;
         let mut z2 = [0.0f32; crate::MAX_ENCODED_DIM];
         let mut zz = 0.0f32;
@@ -625,38 +640,10 @@ impl FastRbf {
         let mut abs_total = [0.0f64; LANES];
         let mut err = [0.0f64; LANES];
         let stride = (dim + 1) * LANES;
-        for (g, (group_sv, group_coef)) in self
-            .sv
-            .chunks(stride * FLUSH_BLOCKS)
-            .zip(self.coef.chunks(LANES * FLUSH_BLOCKS))
-            .enumerate()
-        {
-            let mut acc = [0.0f32; LANES];
-            for (block, coef) in group_sv
-                .chunks_exact(stride)
-                .zip(group_coef.chunks_exact(LANES))
-            {
-                let (cols, w) = block.split_at(dim * LANES);
-                let mut t = *as_lanes(w);
-                for l in 0..LANES {
-                    t[l] -= zz;
-                }
-                for (col, &zk) in cols.chunks_exact(LANES).zip(z2) {
-                    let col = as_lanes(col);
-                    for l in 0..LANES {
-                        t[l] += col[l] * zk;
-                    }
-                }
-                let e = exp2_lanes(&t);
-                let coef = as_lanes(coef);
-                for l in 0..LANES {
-                    acc[l] += coef[l] * e[l];
-                }
-            }
-            // (An opaque copy: keeps the lane sums out of the loop's vectorisation,
-            // which otherwise falls apart into scalar lanes.)
-            let acc = std::hint::black_box(acc);
-            let s = self.group_norm.get(g).copied().unwrap_or(f64::INFINITY);
+        for &(first, end, s) in &self.groups {
+            let group_sv = &self.sv[first * stride..end * stride];
+            let group_coef = &self.coef[first * LANES..end * LANES];
+            let acc = kernel.sums(group_sv, group_coef, zz, z2);
             // Absolute error of the exponents of this group (see the type's docs).
             let ds = dz + U32 * s;
             let dt = g_sum * (s * s + zzf + 2.0 * zn * s)
@@ -706,7 +693,22 @@ impl FastRbf {
 struct Decide<'a> {
     rbf: &'a FastRbf,
     x: &'a [f64],
-    refined: bool,
+    lanes: Lanes,
+}
+
+/// Which lane loops a [`Decide`] runs.
+#[derive(Clone, Copy)]
+enum Lanes {
+    /// The fast path's portable loops.
+    Portable,
+    /// The fast path's AVX-512 kernel (dispatched by its own token).
+    #[cfg(target_arch = "x86_64")]
+    Avx512(avx512::Kernel),
+    /// [`FastRbf::decision_refined`]'s portable loops.
+    Refined,
+    /// [`FastRbf::decision_refined`] by the AVX-512 kernel.
+    #[cfg(target_arch = "x86_64")]
+    RefinedAvx512(avx512::Kernel),
 }
 
 impl pulp::WithSimd for Decide<'_> {
@@ -714,10 +716,13 @@ impl pulp::WithSimd for Decide<'_> {
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> BoundedDecision {
-        if self.refined {
-            self.rbf.refined_lanes(self.x)
-        } else {
-            self.rbf.decision_lanes(self.x)
+        match self.lanes {
+            Lanes::Portable => self.rbf.decision_lanes(self.x, Portable),
+            #[cfg(target_arch = "x86_64")]
+            Lanes::Avx512(kernel) => self.rbf.decision_lanes(self.x, kernel),
+            Lanes::Refined => self.rbf.refined_lanes(self.x, Portable),
+            #[cfg(target_arch = "x86_64")]
+            Lanes::RefinedAvx512(kernel) => self.rbf.refined_lanes(self.x, kernel),
         }
     }
 }
@@ -739,6 +744,267 @@ fn tree_sum(mut v: [f64; LANES]) -> f64 {
 #[inline(always)]
 fn as_lanes(s: &[f32]) -> &[f32; LANES] {
     s.try_into().unwrap_or(&[0.0; LANES])
+}
+
+/// One group's lane sums `sum_blocks coef * 2^t`, `t = -|s'|^2 - |z'|^2 + 2 z'.s'`
+/// (the portable lane loops; vectorised by the compiler for whichever target the
+/// caller is compiled for).
+#[inline(always)]
+fn group_sums(group_sv: &[f32], group_coef: &[f32], zz: f32, z2: &[f32]) -> [f32; LANES] {
+    let dim = z2.len();
+    let stride = (dim + 1) * LANES;
+    let mut acc = [0.0f32; LANES];
+    for (block, coef) in group_sv
+        .chunks_exact(stride)
+        .zip(group_coef.chunks_exact(LANES))
+    {
+        let (cols, w) = block.split_at(dim * LANES);
+        let mut t = *as_lanes(w);
+        for l in 0..LANES {
+            t[l] -= zz;
+        }
+        for (col, &zk) in cols.chunks_exact(LANES).zip(z2) {
+            let col = as_lanes(col);
+            for l in 0..LANES {
+                t[l] += col[l] * zk;
+            }
+        }
+        let e = exp2_lanes(&t);
+        let coef = as_lanes(coef);
+        for l in 0..LANES {
+            acc[l] += coef[l] * e[l];
+        }
+    }
+    // (An opaque copy: keeps the lane sums out of the loop's vectorisation,
+    // which otherwise falls apart into scalar lanes.)
+    std::hint::black_box(acc)
+}
+
+/// The inner loops of the fast path and of the refined path.
+trait GroupKernel: Copy {
+    /// One group's lane sums (see [`group_sums`]).
+    fn sums(self, group_sv: &[f32], group_coef: &[f32], zz: f32, z2: &[f32]) -> [f32; LANES];
+
+    /// The refined path's sums over all blocks (see [`refined_sums`]).
+    fn refined_sums(self, sv64: &[f64], coef64: &[f64], zz: f64, z2: &[f64]) -> [f64; 3];
+}
+
+/// The portable lane loops ([`group_sums`]).
+#[derive(Clone, Copy)]
+struct Portable;
+
+impl GroupKernel for Portable {
+    #[inline(always)]
+    fn sums(self, group_sv: &[f32], group_coef: &[f32], zz: f32, z2: &[f32]) -> [f32; LANES] {
+        group_sums(group_sv, group_coef, zz, z2)
+    }
+
+    #[inline(always)]
+    fn refined_sums(self, sv64: &[f64], coef64: &[f64], zz: f64, z2: &[f64]) -> [f64; 3] {
+        refined_sums(sv64, coef64, zz, z2)
+    }
+}
+
+/// The refined path's sums `[sum v, sum |v|, sum |v| |t|]` over all support
+/// vectors, `v = coef 2^t` with the f64 exponent `t = -|s'|^2 - |z'|^2 + 2 z'.s'`
+/// rounded to f32 for [`exp2_lanes`] (the portable lane loops).
+#[inline(always)]
+fn refined_sums(sv64: &[f64], coef64: &[f64], zz: f64, z2: &[f64]) -> [f64; 3] {
+    let dim = z2.len();
+    let stride = (dim + 1) * LANES;
+    let mut total = [0.0f64; LANES];
+    let mut abs_total = [0.0f64; LANES];
+    let mut abs_t = [0.0f64; LANES];
+    for (block, coef) in sv64.chunks_exact(stride).zip(coef64.chunks_exact(LANES)) {
+        let (cols, w) = block.split_at(dim * LANES);
+        let mut t = [0.0f64; LANES];
+        for l in 0..LANES {
+            t[l] = w[l] - zz;
+        }
+        for (col, &zk) in cols.chunks_exact(LANES).zip(z2) {
+            for l in 0..LANES {
+                t[l] += col[l] * zk;
+            }
+        }
+        let mut t32 = [0.0f32; LANES];
+        for l in 0..LANES {
+            t32[l] = t[l] as f32;
+        }
+        let e = exp2_lanes(&t32);
+        for l in 0..LANES {
+            let v = coef[l] * f64::from(e[l]);
+            total[l] += v;
+            abs_total[l] += v.abs();
+            abs_t[l] += v.abs() * t[l].abs();
+        }
+    }
+    [tree_sum(total), tree_sum(abs_total), tree_sum(abs_t)]
+}
+
+/// The fast path's inner loop written with AVX-512 instructions (through pulp's
+/// safe wrappers): fused multiply-adds for the exponent, the polynomial and the
+/// sums, and `2^n` applied by `vscalefps`, so no clamp and no integer work. The
+/// compiler does not fuse the portable loops' multiply-adds by itself. Fused
+/// operations round less, so the error bound of [`FastRbf`] holds for both.
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{EXP2_C, GroupKernel, LANES, group_sums};
+    use pulp::x86::V4;
+    use std::arch::x86_64::{__m512, __m512d, _MM_FROUND_NO_EXC, _MM_FROUND_TO_NEAREST_INT};
+
+    /// Vectors of 16 lanes in a block of [`LANES`].
+    const HALVES: usize = LANES / 16;
+
+    /// The CPU's AVX-512 token, if it has AVX-512 (checked once).
+    pub(super) fn v4() -> Option<V4> {
+        static V: std::sync::LazyLock<Option<V4>> = std::sync::LazyLock::new(V4::try_new);
+        *V
+    }
+
+    /// The AVX-512 kernel (only built from [`v4`]'s token).
+    #[derive(Clone, Copy)]
+    pub(super) struct Kernel(pub(super) V4);
+
+    impl GroupKernel for Kernel {
+        #[inline(always)]
+        fn sums(self, group_sv: &[f32], group_coef: &[f32], zz: f32, z2: &[f32]) -> [f32; LANES] {
+            macro_rules! with_dim {
+                ($($d:literal)*) => {
+                    match z2.len() {
+                        $($d => sums::<$d>(self.0, group_sv, group_coef, zz, z2),)*
+                        _ => group_sums(group_sv, group_coef, zz, z2),
+                    }
+                };
+            }
+            with_dim!(1 2 3 4 5 6 7)
+        }
+
+        #[inline(always)]
+        fn refined_sums(self, sv64: &[f64], coef64: &[f64], zz: f64, z2: &[f64]) -> [f64; 3] {
+            macro_rules! with_dim {
+                ($($d:literal)*) => {
+                    match z2.len() {
+                        $($d => refined::<$d>(self.0, sv64, coef64, zz, z2),)*
+                        _ => super::refined_sums(sv64, coef64, zz, z2),
+                    }
+                };
+            }
+            with_dim!(1 2 3 4 5 6 7)
+        }
+    }
+
+    /// 16 floats from `s[at..]` as a vector (`s` long enough: the callers' offsets
+    /// lie inside their blocks).
+    #[inline(always)]
+    fn load(s: &[f32], at: usize) -> __m512 {
+        let a: [f32; 16] = s[at..at + 16].try_into().unwrap_or([0.0; 16]);
+        pulp::cast(a)
+    }
+
+    /// `2^t` lane by lane: `n = round(t)`, `f = t - n` (exact), the fast path's
+    /// polynomial for `2^f` by fused multiply-adds, times `2^n` (exact; far below
+    /// 2^-126 it flushes towards 0, never to garbage).
+    #[inline(always)]
+    pub(super) fn exp2(simd: V4, t: __m512) -> __m512 {
+        let f = simd.avx512f;
+        let n = f._mm512_roundscale_ps::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(t);
+        let r = f._mm512_sub_ps(t, n);
+        let mut p = f._mm512_set1_ps(EXP2_C[5]);
+        for c in EXP2_C[..5].iter().rev() {
+            p = f._mm512_fmadd_ps(p, r, f._mm512_set1_ps(*c));
+        }
+        f._mm512_scalef_ps(p, n)
+    }
+
+    /// 8 doubles from `s[at..]` as a vector (see [`load`]).
+    #[inline(always)]
+    fn load64(s: &[f64], at: usize) -> __m512d {
+        let a: [f64; 8] = s[at..at + 8].try_into().unwrap_or([0.0; 8]);
+        pulp::cast(a)
+    }
+
+    /// [`exp2`] in f64 lanes: the same polynomial (its f32 coefficients), evaluated
+    /// in f64, so within [`super::EXP2_REL_ERROR`] of `2^t` too.
+    #[inline(always)]
+    pub(super) fn exp2_64(simd: V4, t: __m512d) -> __m512d {
+        let f = simd.avx512f;
+        let n = f._mm512_roundscale_pd::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(t);
+        let r = f._mm512_sub_pd(t, n);
+        let mut p = f._mm512_set1_pd(f64::from(EXP2_C[5]));
+        for c in EXP2_C[..5].iter().rev() {
+            p = f._mm512_fmadd_pd(p, r, f._mm512_set1_pd(f64::from(*c)));
+        }
+        f._mm512_scalef_pd(p, n)
+    }
+
+    /// [`super::refined_sums`] for inputs of `D` columns, with the exponential in
+    /// f64 ([`exp2_64`]: the exponent is not rounded to f32, so the refined
+    /// path's bound, which counts that rounding, holds with room).
+    #[inline(always)]
+    fn refined<const D: usize>(
+        simd: V4,
+        sv64: &[f64],
+        coef64: &[f64],
+        zz: f64,
+        z2: &[f64],
+    ) -> [f64; 3] {
+        const QUARTERS: usize = LANES / 8;
+        let f = simd.avx512f;
+        let stride = (D + 1) * LANES;
+        let zzv = f._mm512_set1_pd(zz);
+        let zb: [__m512d; D] = std::array::from_fn(|k| f._mm512_set1_pd(z2[k]));
+        let zero = f._mm512_setzero_pd();
+        let (mut total, mut abs_total, mut abs_t) = (zero, zero, zero);
+        for (block, coef) in sv64.chunks_exact(stride).zip(coef64.chunks_exact(LANES)) {
+            for q in 0..QUARTERS {
+                let lane = 8 * q;
+                let mut t = f._mm512_sub_pd(load64(block, D * LANES + lane), zzv);
+                for (k, zk) in zb.iter().enumerate() {
+                    t = f._mm512_fmadd_pd(load64(block, k * LANES + lane), *zk, t);
+                }
+                let v = f._mm512_mul_pd(load64(coef, lane), exp2_64(simd, t));
+                let v_abs = f._mm512_abs_pd(v);
+                total = f._mm512_add_pd(total, v);
+                abs_total = f._mm512_add_pd(abs_total, v_abs);
+                abs_t = f._mm512_fmadd_pd(v_abs, f._mm512_abs_pd(t), abs_t);
+            }
+        }
+        [total, abs_total, abs_t].map(|v| {
+            let a: [f64; 8] = pulp::cast(v);
+            a.iter().sum()
+        })
+    }
+
+    /// [`super::group_sums`] for inputs of `D` columns.
+    #[inline(always)]
+    fn sums<const D: usize>(
+        simd: V4,
+        group_sv: &[f32],
+        group_coef: &[f32],
+        zz: f32,
+        z2: &[f32],
+    ) -> [f32; LANES] {
+        let f = simd.avx512f;
+        let stride = (D + 1) * LANES;
+        let zzv = f._mm512_set1_ps(zz);
+        let zb: [__m512; D] = std::array::from_fn(|k| f._mm512_set1_ps(z2[k]));
+        let mut acc = [f._mm512_setzero_ps(); HALVES];
+        for (block, coef) in group_sv
+            .chunks_exact(stride)
+            .zip(group_coef.chunks_exact(LANES))
+        {
+            for (h, acc) in acc.iter_mut().enumerate() {
+                let lane = 16 * h;
+                let mut t = f._mm512_sub_ps(load(block, D * LANES + lane), zzv);
+                for (k, zk) in zb.iter().enumerate() {
+                    t = f._mm512_fmadd_ps(load(block, k * LANES + lane), *zk, t);
+                }
+                *acc = f._mm512_fmadd_ps(load(coef, lane), exp2(simd, t), *acc);
+            }
+        }
+        let halves: [[f32; 16]; HALVES] = acc.map(pulp::cast);
+        std::array::from_fn(|l| halves[l / 16][l % 16])
+    }
 }
 
 #[cfg(test)]
@@ -766,6 +1032,43 @@ mod tests {
         // Far away: clamped to 2^-125, never 0, never garbage.
         for v in [e[1], e[5], e[6]] {
             assert!(v > 0.0 && v < 1e-37, "{v}");
+        }
+    }
+
+    /// The AVX-512 kernel's `2^t` (f32 and f64 lanes) is as accurate as the
+    /// portable one, and far below 2^-126 gives tiny values, not garbage. (Skipped
+    /// on CPUs without AVX-512.)
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx512_exp2_matches_std() {
+        let Some(simd) = avx512::v4() else {
+            eprintln!("no AVX-512 on this CPU: nothing to check");
+            return;
+        };
+        let (mut worst32, mut worst64) = (0.0f64, 0.0f64);
+        for i in 0..2_000_000 / 16 {
+            let t: [f32; 16] = std::array::from_fn(|l| -((i * 16 + l) as f32) * 6.25e-5);
+            let got: [f32; 16] = pulp::cast(avx512::exp2(simd, pulp::cast(t)));
+            let t64: [f64; 8] = std::array::from_fn(|l| f64::from(t[2 * l]) - 1e-6);
+            let got64: [f64; 8] = pulp::cast(avx512::exp2_64(simd, pulp::cast(t64)));
+            for l in 0..16 {
+                let want = 2f64.powf(f64::from(t[l]));
+                worst32 = worst32.max(((f64::from(got[l]) - want) / want).abs());
+            }
+            for l in 0..8 {
+                let want = 2f64.powf(t64[l]);
+                worst64 = worst64.max(((got64[l] - want) / want).abs());
+            }
+        }
+        assert!(worst32 < 3e-7, "f32: worst relative error {worst32}");
+        assert!(worst64 < 1.5e-7, "f64: worst relative error {worst64}");
+        let mut far = [-200.0f32; 16];
+        far[1] = -1e30;
+        far[2] = -126.5;
+        let e: [f32; 16] = pulp::cast(avx512::exp2(simd, pulp::cast(far)));
+        let e64: [f64; 8] = pulp::cast(avx512::exp2_64(simd, pulp::cast([-2000.0f64; 8])));
+        for v in e.iter().copied().map(f64::from).chain(e64) {
+            assert!((0.0..1e-37).contains(&v), "{v}");
         }
     }
 
@@ -859,6 +1162,7 @@ mod tests {
                     fast.decision_bounded(&x),
                     fast.decision_baseline(&x),
                     refined,
+                    fast.decision_refined_baseline(&x),
                 ] {
                     let diff = (got.value - want).abs();
                     assert!(
@@ -941,7 +1245,12 @@ mod tests {
             let mut z = x.clone();
             scaler.apply(&mut z);
             let want = svm.decision(&z);
-            for got in [fast.decision_bounded(&x), fast.decision_refined(&x)] {
+            for got in [
+                fast.decision_bounded(&x),
+                fast.decision_baseline(&x),
+                fast.decision_refined(&x),
+                fast.decision_refined_baseline(&x),
+            ] {
                 assert!(
                     (got.value - want).abs() <= got.error_bound,
                     "{} vs {want}, bound {}",
