@@ -9,7 +9,9 @@
 //! every operation an eight-wide f32 vector operation (AVX2 where the CPU has it):
 //!
 //! - **Forward kinematics** per lane, link by link: `R = R_parent (r0 + sin q B1 +
-//!   (1 - cos q) B2)` with a vectorised `sin`/`cos`;
+//!   (1 - cos q) B2)` with a vectorised `sin`/`cos` (written with AVX2 + FMA
+//!   intrinsics where the CPU has them: the compiler vectorises the portable loops
+//!   across the matrix entries, with gathers, instead of across the lanes);
 //! - **The arm** is spheres and boxes: spheres and capsules are covered by spheres on
 //!   their axis at most 0.3 radius apart (at most 1.2 % larger), cylinders by slabs,
 //!   boxes stay boxes. Each covering sphere also has an *inner* radius (the largest
@@ -786,6 +788,10 @@ pub struct BatchChecker {
     padding: f64,
     exact: ArmChecker,
     counts: Arc<Counts>,
+    /// The AVX2 + FMA token where the CPU has them (forward kinematics by
+    /// intrinsics), checked once when the checker is built.
+    #[cfg(target_arch = "x86_64")]
+    v3: Option<pulp::x86::V3>,
 }
 
 impl std::fmt::Debug for BatchChecker {
@@ -1015,6 +1021,8 @@ impl BatchChecker {
             padding: checker.options().padding,
             exact: checker.clone(),
             counts: Arc::default(),
+            #[cfg(target_arch = "x86_64")]
+            v3: pulp::x86::V3::try_new(),
         })
     }
 
@@ -1119,11 +1127,10 @@ impl BatchChecker {
         ARCH.dispatch(Eval { checker: self, s });
     }
 
+    /// Forward kinematics of every lane into `s.rot`, `s.pos` (the portable lane
+    /// loops).
     #[inline(always)]
-    fn eval_impl(&self, s: &mut Scratch) {
-        s.generation += 1;
-        let generation = s.generation;
-        // forward kinematics
+    fn forward(&self, s: &mut Scratch) {
         for (i, l) in self.fk.iter().enumerate() {
             if !l.needed {
                 continue;
@@ -1169,6 +1176,20 @@ impl BatchChecker {
                 });
             }
         }
+    }
+
+    #[inline(always)]
+    fn eval_impl(&self, s: &mut Scratch) {
+        s.generation += 1;
+        let generation = s.generation;
+        // forward kinematics
+        #[cfg(target_arch = "x86_64")]
+        match self.v3 {
+            Some(simd) => fk_avx2::forward(simd, &self.fk, s),
+            None => self.forward(s),
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        self.forward(s);
         for (li, l) in self.links.iter().enumerate() {
             let c = mat_vec(&s.rot[l.link], &l.center);
             s.lc[li] = arr3(|k| add(c[k], s.pos[l.link][k]));
@@ -1625,6 +1646,158 @@ fn bit(words: &[u64], k: usize) -> bool {
     words[k / 64] >> (k % 64) & 1 == 1
 }
 
+/// Forward kinematics written with AVX2 + FMA instructions through pulp's safe
+/// wrappers (the portable lane loops are vectorised by the compiler across the
+/// matrix entries, with gathers and store-to-load stalls, rather than across the
+/// lanes). The same operations as [`BatchChecker::forward`], fused where they are
+/// multiply-adds (rounding less), so [`BATCH_EPSILON`] covers both.
+#[cfg(target_arch = "x86_64")]
+mod fk_avx2 {
+    use super::{FkLink, Joint, LANES, M3, Scratch, V, V3};
+    use pulp::x86::V3 as Avx2;
+    use std::arch::x86_64::__m256;
+
+    const _: () = assert!(LANES == 8);
+
+    #[inline(always)]
+    fn ld(v: V) -> __m256 {
+        pulp::cast(v)
+    }
+    #[inline(always)]
+    fn st(v: __m256) -> V {
+        pulp::cast(v)
+    }
+
+    /// [`super::sin_cos`] in AVX2 lanes (the reduction by fused multiply-adds).
+    #[inline(always)]
+    pub(super) fn sin_cos(simd: Avx2, x: __m256) -> (__m256, __m256) {
+        let (a, f) = (simd.avx, simd.fma);
+        let c = |v: f32| a._mm256_set1_ps(v);
+        const MAGIC: f32 = 12_582_912.0;
+        let k = a._mm256_sub_ps(
+            f._mm256_fmadd_ps(x, c(std::f32::consts::FRAC_2_PI), c(MAGIC)),
+            c(MAGIC),
+        );
+        let r = f._mm256_fnmadd_ps(k, c(1.570_312_5), x);
+        let r = f._mm256_fnmadd_ps(k, c(4.837_512_8e-4), r);
+        let r = f._mm256_fnmadd_ps(k, c(7.549_79e-8), r);
+        let z = a._mm256_mul_ps(r, r);
+        let ps = f._mm256_fmadd_ps(z, c(-1.951_529_6e-4), c(8.332_161e-3));
+        let ps = f._mm256_fmadd_ps(z, ps, c(-1.666_665_5e-1));
+        let sr = f._mm256_fmadd_ps(a._mm256_mul_ps(r, z), ps, r);
+        let pc = f._mm256_fmadd_ps(z, c(2.443_315_7e-5), c(-1.388_731_6e-3));
+        let pc = f._mm256_fmadd_ps(z, pc, c(4.166_664_6e-2));
+        let cr = f._mm256_fmadd_ps(
+            a._mm256_mul_ps(z, z),
+            pc,
+            f._mm256_fnmadd_ps(z, c(0.5), c(1.0)),
+        );
+        // quadrant k mod 4: odd quadrants swap sin and cos; signs from bit 1 of k
+        // and of k + 1
+        let ki = a._mm256_cvtps_epi32(k);
+        let i2 = simd.avx2;
+        let odd = i2._mm256_slli_epi32::<31>(ki);
+        let odd = a._mm256_castsi256_ps(odd);
+        let s0 = a._mm256_blendv_ps(sr, cr, odd);
+        let c0 = a._mm256_blendv_ps(cr, sr, odd);
+        let sign = |q| {
+            a._mm256_castsi256_ps(
+                i2._mm256_slli_epi32::<30>(i2._mm256_and_si256(q, a._mm256_set1_epi32(2))),
+            )
+        };
+        let s_sign = sign(ki);
+        let c_sign = sign(i2._mm256_add_epi32(ki, a._mm256_set1_epi32(1)));
+        (a._mm256_xor_ps(s0, s_sign), a._mm256_xor_ps(c0, c_sign))
+    }
+
+    /// [`super::BatchChecker::forward`] by AVX2 instructions.
+    #[inline(always)]
+    pub(super) fn forward(simd: Avx2, fk: &[FkLink], s: &mut Scratch) {
+        let (a, f) = (simd.avx, simd.fma);
+        let c = |v: f32| a._mm256_set1_ps(v);
+        for (i, l) in fk.iter().enumerate() {
+            if !l.needed {
+                continue;
+            }
+            let parent = |s: &Scratch| -> ([__m256; 9], [__m256; 3]) {
+                (s.rot[l.parent].map(ld), s.pos[l.parent].map(ld))
+            };
+            if i > 0 && l.ident && matches!(l.joint, Joint::Fixed) {
+                let (pr, pp) = parent(s);
+                let pos: [__m256; 3] = std::array::from_fn(|k| {
+                    f._mm256_fmadd_ps(
+                        pr[3 * k],
+                        c(l.t0[0]),
+                        f._mm256_fmadd_ps(
+                            pr[3 * k + 1],
+                            c(l.t0[1]),
+                            f._mm256_fmadd_ps(pr[3 * k + 2], c(l.t0[2]), pp[k]),
+                        ),
+                    )
+                });
+                s.rot[i] = s.rot[l.parent];
+                s.pos[i] = pos.map(st);
+                continue;
+            }
+            let (rl, tl): ([__m256; 9], [__m256; 3]) = match l.joint {
+                Joint::Fixed => (l.r0.map(c), l.t0.map(c)),
+                Joint::Revolute(j) => {
+                    let (sn, cs) = sin_cos(simd, ld(s.q[j]));
+                    let omc = a._mm256_sub_ps(c(1.0), cs);
+                    (
+                        std::array::from_fn(|k| {
+                            f._mm256_fmadd_ps(
+                                sn,
+                                c(l.b1[k]),
+                                f._mm256_fmadd_ps(omc, c(l.b2[k]), c(l.r0[k])),
+                            )
+                        }),
+                        l.t0.map(c),
+                    )
+                }
+                Joint::Prismatic(j) => {
+                    let x = ld(s.q[j]);
+                    (
+                        l.r0.map(c),
+                        std::array::from_fn(|k| f._mm256_fmadd_ps(x, c(l.dir[k]), c(l.t0[k]))),
+                    )
+                }
+            };
+            let (rot, pos): (M3, V3) = if i == 0 {
+                (rl.map(st), tl.map(st))
+            } else {
+                let (pr, pp) = parent(s);
+                let rot: [__m256; 9] = std::array::from_fn(|k| {
+                    let (r, col) = (k / 3, k % 3);
+                    f._mm256_fmadd_ps(
+                        pr[3 * r],
+                        rl[col],
+                        f._mm256_fmadd_ps(
+                            pr[3 * r + 1],
+                            rl[3 + col],
+                            a._mm256_mul_ps(pr[3 * r + 2], rl[6 + col]),
+                        ),
+                    )
+                });
+                let pos: [__m256; 3] = std::array::from_fn(|k| {
+                    f._mm256_fmadd_ps(
+                        pr[3 * k],
+                        tl[0],
+                        f._mm256_fmadd_ps(
+                            pr[3 * k + 1],
+                            tl[1],
+                            f._mm256_fmadd_ps(pr[3 * k + 2], tl[2], pp[k]),
+                        ),
+                    )
+                });
+                (rot.map(st), pos.map(st))
+            };
+            s.rot[i] = rot;
+            s.pos[i] = pos;
+        }
+    }
+}
+
 /// [`BatchChecker::eval_impl`] as a [`pulp::WithSimd`] operation: the whole batch is
 /// compiled inside pulp's target-feature functions (AVX2 + FMA on x86-64 where the CPU
 /// has them) and chosen once at run time.
@@ -1693,6 +1866,90 @@ mod tests {
                 .max((f64::from(c[0]) - xf.cos()).abs());
         }
         assert!(worst < 3e-7, "worst error {worst:e}");
+    }
+
+    /// The AVX2 kernels compute what the portable lane loops do (skipped on CPUs
+    /// without AVX2 + FMA).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_sin_cos_and_forward_kinematics_match_the_portable_ones() {
+        use crate::{CheckerOptions, CollisionWorld, RobotCollider};
+        let Some(simd) = pulp::x86::V3::try_new() else {
+            eprintln!("no AVX2 + FMA on this CPU: nothing to check");
+            return;
+        };
+        let mut worst = 0.0f64;
+        for i in -2500..=2500 {
+            let x: V = lanes(|l| (i * 8 + l as i32) as f32 * 1e-3);
+            let (s, c) = fk_avx2::sin_cos(simd, pulp::cast(x));
+            let (s, c): (V, V) = (pulp::cast(s), pulp::cast(c));
+            let (sp, cp) = sin_cos(x);
+            for l in 0..LANES {
+                let xf = f64::from(x[l]);
+                worst = worst
+                    .max((f64::from(s[l]) - xf.sin()).abs())
+                    .max((f64::from(c[l]) - xf.cos()).abs())
+                    .max((f64::from(s[l]) - f64::from(sp[l])).abs())
+                    .max((f64::from(c[l]) - f64::from(cp[l])).abs());
+            }
+        }
+        assert!(worst < 3e-7, "worst error {worst:e}");
+        // revolute joints about tilted axes, a prismatic joint, a fixed link
+        let urdf = r#"<robot name="arm">
+  <link name="base"/>
+  <link name="l1"><collision><geometry><sphere radius="0.05"/></geometry></collision></link>
+  <link name="l2"><collision><geometry><sphere radius="0.05"/></geometry></collision></link>
+  <link name="l3"><collision><geometry><sphere radius="0.05"/></geometry></collision></link>
+  <link name="tip"><collision><geometry><sphere radius="0.05"/></geometry></collision></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0 0 0.3" rpy="0.2 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0.4 0 0" rpy="-1.5707963 0 0.3"/><axis xyz="0.6 0 0.8"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j3" type="prismatic"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0 0.2 0" rpy="0 0.4 0"/><axis xyz="0 1 0"/>
+    <limit lower="-0.5" upper="0.5" effort="1" velocity="1"/></joint>
+  <joint name="fixed" type="fixed"><parent link="l3"/><child link="tip"/>
+    <origin xyz="0.1 0.1 0.05" rpy="0.3 -0.2 0.1"/></joint>
+</robot>"#;
+        let model = model_from_urdf(urdf);
+        let geometry = model.geometry();
+        let robot = Arc::new(RobotCollider::from_kinematics(model, &geometry).expect("robot"));
+        let mut world = CollisionWorld::new();
+        let id = world
+            .add_robot("arm", robot, Pose::identity(), &[0.0; 3])
+            .expect("arm");
+        let c = BatchChecker::new(&world, id, CheckerOptions::default()).expect("checker");
+        assert!(c.fk.iter().any(|l| matches!(l.joint, Joint::Prismatic(_))));
+        let mut state = 3u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) as f32 * 2.0 - 1.0
+        };
+        with_scratch(|s| {
+            c.prepare(s);
+            for _ in 0..200 {
+                for j in 0..3 {
+                    let mut v = [0.0f32; LANES];
+                    v.iter_mut().for_each(|x| *x = 3.0 * next());
+                    s.q[j] = v;
+                }
+                c.forward(s);
+                let (rot, pos) = (s.rot.clone(), s.pos.clone());
+                fk_avx2::forward(simd, &c.fk, s);
+                for (a, b) in rot.iter().flatten().zip(s.rot.iter().flatten()) {
+                    for l in 0..LANES {
+                        assert!((a[l] - b[l]).abs() < 2e-6, "{} vs {}", a[l], b[l]);
+                    }
+                }
+                for (a, b) in pos.iter().flatten().zip(s.pos.iter().flatten()) {
+                    for l in 0..LANES {
+                        assert!((a[l] - b[l]).abs() < 2e-6, "{} vs {}", a[l], b[l]);
+                    }
+                }
+            }
+        });
     }
 
     #[test]
