@@ -700,6 +700,8 @@ struct Scratch {
     /// States waiting for a batch: `(t, piece width, mask)`.
     pending: Vec<(f64, f64, usize)>,
     travel: Vec<f64>,
+    /// `|b - a|` per joint of the segment being checked.
+    dq: Vec<f64>,
     qf: Vec<f64>,
 }
 
@@ -1511,12 +1513,10 @@ impl BatchChecker {
         let nb = self.num_bounds();
         let words = nb.div_ceil(64);
         s.travel.clear();
+        s.dq.clear();
+        s.dq.extend(a.iter().zip(b).map(|(x, y)| (y - x).abs()));
         for row in self.coef.chunks_exact(dof) {
-            let d: f64 = row
-                .iter()
-                .zip(a.iter().zip(b))
-                .map(|(c, (x, y))| c * (y - x).abs())
-                .sum();
+            let d: f64 = row.iter().zip(&s.dq).map(|(c, d)| c * d).sum();
             s.travel.push(d);
         }
         s.arena.clear();
