@@ -6,12 +6,14 @@
 //! [`tamp_core::Kinematics::kinematic_tree`]. Like the [`crate::ClearanceChecker`] it
 //! certifies segments by distance **lower bounds** (conservative advancement), but it
 //! computes them for [`LANES`] configurations at once, each lane a configuration,
-//! every operation an eight-wide f32 vector operation (AVX2 where the CPU has it):
+//! every operation an eight-wide f32 vector operation. Where the CPU has AVX2 and FMA
+//! the lane operations are AVX2 instructions (through pulp's safe wrappers, checked
+//! once per checker); elsewhere portable lane loops, which the compiler vectorises,
+//! though not always across the lanes (across matrix entries it gathers, shuffles
+//! and stalls on what it just stored, which made the batch 1.4x slower):
 //!
 //! - **Forward kinematics** per lane, link by link: `R = R_parent (r0 + sin q B1 +
-//!   (1 - cos q) B2)` with a vectorised `sin`/`cos` (written with AVX2 + FMA
-//!   intrinsics where the CPU has them: the compiler vectorises the portable loops
-//!   across the matrix entries, with gathers, instead of across the lanes);
+//!   (1 - cos q) B2)` with a vectorised `sin`/`cos`;
 //! - **The arm** is spheres and boxes: spheres and capsules are covered by spheres on
 //!   their axis at most 0.3 radius apart (at most 1.2 % larger), cylinders by slabs,
 //!   boxes stay boxes. Each covering sphere also has an *inner* radius (the largest
@@ -136,31 +138,162 @@ fn all_ge(a: V, b: V) -> bool {
     ok
 }
 
+/// The lane operations of the batch: [`Portable`] lane loops, or AVX2 + FMA
+/// instructions ([`Avx2Ops`]) where the CPU has them. The compiler vectorises the
+/// portable loops, but not always across the lanes: across matrix entries it
+/// gathers, shuffles and stalls on what it just stored. The AVX2 operations fuse
+/// multiply-adds (rounding less), so [`BATCH_EPSILON`] covers both.
+trait Ops: Copy {
+    fn add(self, a: V, b: V) -> V;
+    fn sub(self, a: V, b: V) -> V;
+    fn mul(self, a: V, b: V) -> V;
+    /// `a * b + c`.
+    fn mad(self, a: V, b: V, c: V) -> V;
+    fn muls(self, a: V, s: f32) -> V;
+    fn vmin(self, a: V, b: V) -> V;
+    fn vmax(self, a: V, b: V) -> V;
+    fn vabs(self, a: V) -> V;
+    fn vsqrt(self, a: V) -> V;
+    /// See [`sin_cos`].
+    fn sin_cos(self, x: V) -> (V, V);
+}
+
+/// The portable lane loops.
+#[derive(Clone, Copy)]
+struct Portable;
+
+impl Ops for Portable {
+    #[inline(always)]
+    fn add(self, a: V, b: V) -> V {
+        add(a, b)
+    }
+    #[inline(always)]
+    fn sub(self, a: V, b: V) -> V {
+        sub(a, b)
+    }
+    #[inline(always)]
+    fn mul(self, a: V, b: V) -> V {
+        mul(a, b)
+    }
+    #[inline(always)]
+    fn mad(self, a: V, b: V, c: V) -> V {
+        mad(a, b, c)
+    }
+    #[inline(always)]
+    fn muls(self, a: V, s: f32) -> V {
+        muls(a, s)
+    }
+    #[inline(always)]
+    fn vmin(self, a: V, b: V) -> V {
+        vmin(a, b)
+    }
+    #[inline(always)]
+    fn vmax(self, a: V, b: V) -> V {
+        vmax(a, b)
+    }
+    #[inline(always)]
+    fn vabs(self, a: V) -> V {
+        vabs(a)
+    }
+    #[inline(always)]
+    fn vsqrt(self, a: V) -> V {
+        vsqrt(a)
+    }
+    #[inline(always)]
+    fn sin_cos(self, x: V) -> (V, V) {
+        sin_cos(x)
+    }
+}
+
+/// AVX2 + FMA lane operations (pulp's safe wrappers; the token is checked once per
+/// checker).
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Avx2Ops(pulp::x86::V3);
+
+#[cfg(target_arch = "x86_64")]
+impl Ops for Avx2Ops {
+    #[inline(always)]
+    fn add(self, a: V, b: V) -> V {
+        pulp::cast(self.0.avx._mm256_add_ps(pulp::cast(a), pulp::cast(b)))
+    }
+    #[inline(always)]
+    fn sub(self, a: V, b: V) -> V {
+        pulp::cast(self.0.avx._mm256_sub_ps(pulp::cast(a), pulp::cast(b)))
+    }
+    #[inline(always)]
+    fn mul(self, a: V, b: V) -> V {
+        pulp::cast(self.0.avx._mm256_mul_ps(pulp::cast(a), pulp::cast(b)))
+    }
+    #[inline(always)]
+    fn mad(self, a: V, b: V, c: V) -> V {
+        pulp::cast(
+            self.0
+                .fma
+                ._mm256_fmadd_ps(pulp::cast(a), pulp::cast(b), pulp::cast(c)),
+        )
+    }
+    #[inline(always)]
+    fn muls(self, a: V, s: f32) -> V {
+        self.mul(a, splat(s))
+    }
+    #[inline(always)]
+    fn vmin(self, a: V, b: V) -> V {
+        // `a < b ? a : b`, as the portable loop
+        pulp::cast(self.0.avx._mm256_min_ps(pulp::cast(a), pulp::cast(b)))
+    }
+    #[inline(always)]
+    fn vmax(self, a: V, b: V) -> V {
+        pulp::cast(self.0.avx._mm256_max_ps(pulp::cast(a), pulp::cast(b)))
+    }
+    #[inline(always)]
+    fn vabs(self, a: V) -> V {
+        let mask = self
+            .0
+            .avx
+            ._mm256_castsi256_ps(self.0.avx._mm256_set1_epi32(i32::MAX));
+        pulp::cast(self.0.avx._mm256_and_ps(pulp::cast(a), mask))
+    }
+    #[inline(always)]
+    fn vsqrt(self, a: V) -> V {
+        pulp::cast(self.0.avx._mm256_sqrt_ps(pulp::cast(a)))
+    }
+    #[inline(always)]
+    fn sin_cos(self, x: V) -> (V, V) {
+        let (s, c) = sin_cos_avx2(self.0, pulp::cast(x));
+        (pulp::cast(s), pulp::cast(c))
+    }
+}
+
 type V3 = [V; 3];
 
 #[inline(always)]
-fn sub3(a: &V3, b: &V3) -> V3 {
-    [sub(a[0], b[0]), sub(a[1], b[1]), sub(a[2], b[2])]
+fn sub3<O: Ops>(o: O, a: &V3, b: &V3) -> V3 {
+    [o.sub(a[0], b[0]), o.sub(a[1], b[1]), o.sub(a[2], b[2])]
 }
 #[inline(always)]
-fn sub3s(a: &V3, b: &[f32; 3]) -> V3 {
+fn sub3s<O: Ops>(o: O, a: &V3, b: &[f32; 3]) -> V3 {
     [
-        sub(a[0], splat(b[0])),
-        sub(a[1], splat(b[1])),
-        sub(a[2], splat(b[2])),
+        o.sub(a[0], splat(b[0])),
+        o.sub(a[1], splat(b[1])),
+        o.sub(a[2], splat(b[2])),
     ]
 }
 #[inline(always)]
-fn dot3(a: &V3, b: &V3) -> V {
-    mad(a[0], b[0], mad(a[1], b[1], mul(a[2], b[2])))
+fn dot3<O: Ops>(o: O, a: &V3, b: &V3) -> V {
+    o.mad(a[0], b[0], o.mad(a[1], b[1], o.mul(a[2], b[2])))
 }
 #[inline(always)]
-fn dot3s(a: &V3, b: &[f32; 3]) -> V {
-    mad(a[0], splat(b[0]), mad(a[1], splat(b[1]), muls(a[2], b[2])))
+fn dot3s<O: Ops>(o: O, a: &V3, b: &[f32; 3]) -> V {
+    o.mad(
+        a[0],
+        splat(b[0]),
+        o.mad(a[1], splat(b[1]), o.muls(a[2], b[2])),
+    )
 }
 #[inline(always)]
-fn norm3(a: &V3) -> V {
-    vsqrt(dot3(a, a))
+fn norm3<O: Ops>(o: O, a: &V3) -> V {
+    o.vsqrt(dot3(o, a, a))
 }
 
 /// `sin` and `cos` of every lane (Cody-Waite reduction to `[-pi/4, pi/4]`, Cephes'
@@ -207,32 +340,48 @@ fn sin_cos(x: V) -> (V, V) {
 type M3 = [V; 9];
 
 #[inline(always)]
-fn mat_vec(m: &M3, v: &[f32; 3]) -> V3 {
+fn mat_vec<O: Ops>(o: O, m: &M3, v: &[f32; 3]) -> V3 {
     [
-        mad(m[0], splat(v[0]), mad(m[1], splat(v[1]), muls(m[2], v[2]))),
-        mad(m[3], splat(v[0]), mad(m[4], splat(v[1]), muls(m[5], v[2]))),
-        mad(m[6], splat(v[0]), mad(m[7], splat(v[1]), muls(m[8], v[2]))),
+        o.mad(
+            m[0],
+            splat(v[0]),
+            o.mad(m[1], splat(v[1]), o.muls(m[2], v[2])),
+        ),
+        o.mad(
+            m[3],
+            splat(v[0]),
+            o.mad(m[4], splat(v[1]), o.muls(m[5], v[2])),
+        ),
+        o.mad(
+            m[6],
+            splat(v[0]),
+            o.mad(m[7], splat(v[1]), o.muls(m[8], v[2])),
+        ),
     ]
 }
 #[inline(always)]
-fn mat_mat(a: &M3, b: &M3) -> M3 {
+fn mat_mat<O: Ops>(o: O, a: &M3, b: &M3) -> M3 {
     arr9(|k| {
         let (i, j) = (k / 3, k % 3);
-        mad(
+        o.mad(
             a[3 * i],
             b[j],
-            mad(a[3 * i + 1], b[3 + j], mul(a[3 * i + 2], b[6 + j])),
+            o.mad(a[3 * i + 1], b[3 + j], o.mul(a[3 * i + 2], b[6 + j])),
         )
     })
 }
 #[inline(always)]
-fn mat_mat_s(a: &M3, b: &[f32; 9]) -> M3 {
+fn mat_mat_s<O: Ops>(o: O, a: &M3, b: &[f32; 9]) -> M3 {
     arr9(|k| {
         let (i, j) = (k / 3, k % 3);
-        mad(
+        o.mad(
             a[3 * i],
             splat(b[j]),
-            mad(a[3 * i + 1], splat(b[3 + j]), muls(a[3 * i + 2], b[6 + j])),
+            o.mad(
+                a[3 * i + 1],
+                splat(b[3 + j]),
+                o.muls(a[3 * i + 2], b[6 + j]),
+            ),
         )
     })
 }
@@ -396,33 +545,33 @@ impl Env {
 
     /// Signed distance from `p` to the item (a lower bound; exact unless a hull).
     #[inline(always)]
-    fn dist(&self, p: &V3) -> V {
+    fn dist<O: Ops>(&self, o: O, p: &V3) -> V {
         match self {
-            Env::Sphere { c, r, .. } => sub(norm3(&sub3s(p, c)), splat(*r)),
-            Env::Box { c, rot, h } => point_box(p, c, rot, h),
+            Env::Sphere { c, r, .. } => o.sub(norm3(o, &sub3s(o, p, c)), splat(*r)),
+            Env::Box { c, rot, h } => point_box(o, p, c, rot, h),
             Env::Capsule {
                 a, d, inv_len2, r, ..
             } => {
-                let w = sub3s(p, a);
-                let t = muls(dot3s(&w, d), *inv_len2);
-                let t = vmin(vmax(t, splat(0.0)), splat(1.0));
+                let w = sub3s(o, p, a);
+                let t = o.muls(dot3s(o, &w, d), *inv_len2);
+                let t = o.vmin(o.vmax(t, splat(0.0)), splat(1.0));
                 let e = [
-                    sub(w[0], muls(t, d[0])),
-                    sub(w[1], muls(t, d[1])),
-                    sub(w[2], muls(t, d[2])),
+                    o.sub(w[0], o.muls(t, d[0])),
+                    o.sub(w[1], o.muls(t, d[1])),
+                    o.sub(w[2], o.muls(t, d[2])),
                 ];
-                sub(norm3(&e), splat(*r))
+                o.sub(norm3(o, &e), splat(*r))
             }
             Env::Cylinder { c, axis, r, h, .. } => {
-                let w = sub3s(p, c);
-                let z = dot3s(&w, axis);
-                let rho = vsqrt(vmax(sub(dot3(&w, &w), mul(z, z)), splat(0.0)));
-                let dr = sub(rho, splat(*r));
-                let dz = sub(vabs(z), splat(*h));
-                let (or, oz) = (vmax(dr, splat(0.0)), vmax(dz, splat(0.0)));
-                add(
-                    vsqrt(mad(or, or, mul(oz, oz))),
-                    vmin(vmax(dr, dz), splat(0.0)),
+                let w = sub3s(o, p, c);
+                let z = dot3s(o, &w, axis);
+                let rho = o.vsqrt(o.vmax(o.sub(dot3(o, &w, &w), o.mul(z, z)), splat(0.0)));
+                let dr = o.sub(rho, splat(*r));
+                let dz = o.sub(o.vabs(z), splat(*h));
+                let (or, oz) = (o.vmax(dr, splat(0.0)), o.vmax(dz, splat(0.0)));
+                o.add(
+                    o.vsqrt(o.mad(or, or, o.mul(oz, oz))),
+                    o.vmin(o.vmax(dr, dz), splat(0.0)),
                 )
             }
         }
@@ -437,26 +586,26 @@ impl Env {
 
 /// Signed distance from `p` to the box (centre `c`, rotation `rot`, half extents `h`).
 #[inline(always)]
-fn point_box(p: &V3, c: &[f32; 3], rot: &[f32; 9], h: &[f32; 3]) -> V {
-    let w = sub3s(p, c);
+fn point_box<O: Ops>(o: O, p: &V3, c: &[f32; 3], rot: &[f32; 9], h: &[f32; 3]) -> V {
+    let w = sub3s(o, p, c);
     // local coordinates: rot^T w (columns of rot are the axes)
     let l: V3 = arr3(|k| {
-        mad(
+        o.mad(
             w[0],
             splat(rot[k]),
-            mad(w[1], splat(rot[3 + k]), muls(w[2], rot[6 + k])),
+            o.mad(w[1], splat(rot[3 + k]), o.muls(w[2], rot[6 + k])),
         )
     });
-    box_sd(&l, h)
+    box_sd(o, &l, h)
 }
 
 /// Signed distance from the local point `l` to the box `[-h, h]`.
 #[inline(always)]
-fn box_sd(l: &V3, h: &[f32; 3]) -> V {
-    let q: V3 = arr3(|k| sub(vabs(l[k]), splat(h[k])));
-    let o: V3 = arr3(|k| vmax(q[k], splat(0.0)));
-    let inside = vmin(vmax(q[0], vmax(q[1], q[2])), splat(0.0));
-    add(norm3(&o), inside)
+fn box_sd<O: Ops>(o: O, l: &V3, h: &[f32; 3]) -> V {
+    let q: V3 = arr3(|k| o.sub(o.vabs(l[k]), splat(h[k])));
+    let out: V3 = arr3(|k| o.vmax(q[k], splat(0.0)));
+    let inside = o.vmin(o.vmax(q[0], o.vmax(q[1], q[2])), splat(0.0));
+    o.add(norm3(o, &out), inside)
 }
 
 /// A box of the arm placed in every lane: centre, axes (row-major per lane), halves.
@@ -468,16 +617,16 @@ struct PlacedBox {
 
 /// Signed distance from `p` to a placed arm box.
 #[inline(always)]
-fn point_placed_box(p: &V3, b: &PlacedBox) -> V {
-    let w = sub3(p, &b.c);
+fn point_placed_box<O: Ops>(o: O, p: &V3, b: &PlacedBox) -> V {
+    let w = sub3(o, p, &b.c);
     let l: V3 = arr3(|k| {
-        mad(
+        o.mad(
             w[0],
             b.rot[k],
-            mad(w[1], b.rot[3 + k], mul(w[2], b.rot[6 + k])),
+            o.mad(w[1], b.rot[3 + k], o.mul(w[2], b.rot[6 + k])),
         )
     });
-    box_sd(&l, &b.h)
+    box_sd(o, &l, &b.h)
 }
 
 /// Separating-axis lower bound of the distance between a placed arm box `a` and the
@@ -485,51 +634,51 @@ fn point_placed_box(p: &V3, b: &PlacedBox) -> V {
 /// gap along the fifteen axes (face normals and edge cross products; a cross product
 /// of nearly parallel edges is skipped).
 #[inline(always)]
-fn sat(a: &PlacedBox, c: &V3, axes: &[V3; 3], hb: &[f32; 3]) -> V {
-    let d = sub3(c, &a.c);
+fn sat<O: Ops>(o: O, a: &PlacedBox, c: &V3, axes: &[V3; 3], hb: &[f32; 3]) -> V {
+    let d = sub3(o, c, &a.c);
     let ax: [V3; 3] = arr3(|i| [a.rot[i], a.rot[3 + i], a.rot[6 + i]]);
     // rs[i][j] = a_i . b_j, r = |rs|, t = d in a's axes
     let mut rs = [[splat(0.0); 3]; 3];
     let mut r = [[splat(0.0); 3]; 3];
     for i in 0..3 {
         for j in 0..3 {
-            rs[i][j] = dot3(&ax[i], &axes[j]);
-            r[i][j] = vabs(rs[i][j]);
+            rs[i][j] = dot3(o, &ax[i], &axes[j]);
+            r[i][j] = o.vabs(rs[i][j]);
         }
     }
-    let t: V3 = arr3(|i| dot3(&d, &ax[i]));
+    let t: V3 = arr3(|i| dot3(o, &d, &ax[i]));
     let mut best = splat(f32::NEG_INFINITY);
     for i in 0..3 {
-        let rb = mad(
+        let rb = o.mad(
             r[i][0],
             splat(hb[0]),
-            mad(r[i][1], splat(hb[1]), muls(r[i][2], hb[2])),
+            o.mad(r[i][1], splat(hb[1]), o.muls(r[i][2], hb[2])),
         );
-        best = vmax(best, sub(sub(vabs(t[i]), splat(a.h[i])), rb));
+        best = o.vmax(best, o.sub(o.sub(o.vabs(t[i]), splat(a.h[i])), rb));
     }
     for j in 0..3 {
-        let proj = vabs(dot3(&d, &axes[j]));
-        let ra = mad(
+        let proj = o.vabs(dot3(o, &d, &axes[j]));
+        let ra = o.mad(
             r[0][j],
             splat(a.h[0]),
-            mad(r[1][j], splat(a.h[1]), muls(r[2][j], a.h[2])),
+            o.mad(r[1][j], splat(a.h[1]), o.muls(r[2][j], a.h[2])),
         );
-        best = vmax(best, sub(sub(proj, splat(hb[j])), ra));
+        best = o.vmax(best, o.sub(o.sub(proj, splat(hb[j])), ra));
     }
     // axes a_i x b_j, in a's frame: |n . d| = |t_{i2} rs_{i1 j} - t_{i1} rs_{i2 j}|
     for i in 0..3 {
         let (i1, i2) = ((i + 1) % 3, (i + 2) % 3);
         for j in 0..3 {
             let (j1, j2) = ((j + 1) % 3, (j + 2) % 3);
-            let proj = vabs(sub(mul(t[i2], rs[i1][j]), mul(t[i1], rs[i2][j])));
-            let ra = mad(splat(a.h[i1]), r[i2][j], muls(r[i1][j], a.h[i2]));
-            let rb = mad(splat(hb[j1]), r[i][j2], muls(r[i][j1], hb[j2]));
-            let n2 = sub(splat(1.0), mul(rs[i][j], rs[i][j]));
+            let proj = o.vabs(o.sub(o.mul(t[i2], rs[i1][j]), o.mul(t[i1], rs[i2][j])));
+            let ra = o.mad(splat(a.h[i1]), r[i2][j], o.muls(r[i1][j], a.h[i2]));
+            let rb = o.mad(splat(hb[j1]), r[i][j2], o.muls(r[i][j1], hb[j2]));
+            let n2 = o.sub(splat(1.0), o.mul(rs[i][j], rs[i][j]));
             let gap = lanes(|k| {
                 let g = (proj[k] - ra[k] - rb[k]) / n2[k].max(1e-3).sqrt();
                 if n2[k] > 1e-3 { g } else { f32::NEG_INFINITY }
             });
-            best = vmax(best, gap);
+            best = o.vmax(best, gap);
         }
     }
     best
@@ -538,16 +687,16 @@ fn sat(a: &PlacedBox, c: &V3, axes: &[V3; 3], hb: &[f32; 3]) -> V {
 /// Distance between the segments `p1`-`q1` and `p2`-`q2` (closest points as in
 /// Ericson, "Real-Time Collision Detection" 5.1.9, without branches).
 #[inline(always)]
-fn segment_segment(p1: &V3, q1: &V3, p2: &V3, q2: &V3) -> V {
-    let d1 = sub3(q1, p1);
-    let d2 = sub3(q2, p2);
-    let r = sub3(p1, p2);
-    let a = dot3(&d1, &d1);
-    let e = dot3(&d2, &d2);
-    let f = dot3(&d2, &r);
-    let c = dot3(&d1, &r);
-    let b = dot3(&d1, &d2);
-    let denom = sub(mul(a, e), mul(b, b));
+fn segment_segment<O: Ops>(o: O, p1: &V3, q1: &V3, p2: &V3, q2: &V3) -> V {
+    let d1 = sub3(o, q1, p1);
+    let d2 = sub3(o, q2, p2);
+    let r = sub3(o, p1, p2);
+    let a = dot3(o, &d1, &d1);
+    let e = dot3(o, &d2, &d2);
+    let f = dot3(o, &d2, &r);
+    let c = dot3(o, &d1, &r);
+    let b = dot3(o, &d1, &d2);
+    let denom = o.sub(o.mul(a, e), o.mul(b, b));
     let s1 = lanes(|i| {
         let x = (b[i] * f[i] - c[i] * e[i]) / denom[i];
         if denom[i] > 1e-12 {
@@ -569,22 +718,22 @@ fn segment_segment(p1: &V3, q1: &V3, p2: &V3, q2: &V3) -> V {
             s1[i]
         }
     });
-    let w = arr3(|k| sub(mad(d1[k], s2, r[k]), mul(d2[k], t)));
-    norm3(&w)
+    let w = arr3(|k| o.sub(o.mad(d1[k], s2, r[k]), o.mul(d2[k], t)));
+    norm3(o, &w)
 }
 
 /// Lower bound of the distance between a placed arm box and an environment item, and
 /// an upper bound where there is one (`+inf` otherwise).
 #[inline(always)]
-fn box_env(b: &PlacedBox, e: &Env) -> (V, V) {
+fn box_env<O: Ops>(o: O, b: &PlacedBox, e: &Env) -> (V, V) {
     let inf = splat(f32::INFINITY);
     match e {
         Env::Sphere { c, r, exact } => {
             let p = [splat(c[0]), splat(c[1]), splat(c[2])];
-            let d = sub(point_placed_box(&p, b), splat(*r));
+            let d = o.sub(point_placed_box(o, &p, b), splat(*r));
             (d, if *exact { d } else { inf })
         }
-        Env::Box { c, rot, h } => (sat(b, &v3s(c), &axes_of(rot), h), inf),
+        Env::Box { c, rot, h } => (sat(o, b, &v3s(c), &axes_of(rot), h), inf),
         Env::Capsule { obb, r, .. } | Env::Cylinder { obb, r, .. } => {
             // inside its bounding box, and inside the capsule around its axis segment
             // (a cylinder's segment reaches its end faces)
@@ -593,9 +742,9 @@ fn box_env(b: &PlacedBox, e: &Env) -> (V, V) {
                 _ => obb.h[2] - r,
             };
             let (c, axes) = (v3s(&obb.c), axes_of(&obb.rot));
-            let around = sat(b, &c, &axes, &obb.h);
-            let axis = sub(sat(b, &c, &axes, &[0.0, 0.0, half]), splat(*r));
-            (vmax(around, axis), inf)
+            let around = sat(o, b, &c, &axes, &obb.h);
+            let axis = o.sub(sat(o, b, &c, &axes, &[0.0, 0.0, half]), splat(*r));
+            (o.vmax(around, axis), inf)
         }
     }
 }
@@ -1132,7 +1281,7 @@ impl BatchChecker {
     /// Forward kinematics of every lane into `s.rot`, `s.pos` (the portable lane
     /// loops).
     #[inline(always)]
-    fn forward(&self, s: &mut Scratch) {
+    fn forward<O: Ops>(&self, o: O, s: &mut Scratch) {
         for (i, l) in self.fk.iter().enumerate() {
             if !l.needed {
                 continue;
@@ -1140,17 +1289,23 @@ impl BatchChecker {
             if i > 0 && l.ident && matches!(l.joint, Joint::Fixed) {
                 let (pr, pp) = (s.rot[l.parent], s.pos[l.parent]);
                 s.rot[i] = pr;
-                let t = mat_vec(&pr, &l.t0);
-                s.pos[i] = arr3(|k| add(t[k], pp[k]));
+                let t = mat_vec(o, &pr, &l.t0);
+                s.pos[i] = arr3(|k| o.add(t[k], pp[k]));
                 continue;
             }
             let (rl, tl): (M3, V3) = match l.joint {
                 Joint::Fixed => (arr9(|k| splat(l.r0[k])), v3s(&l.t0)),
                 Joint::Revolute(j) => {
-                    let (sn, cs) = sin_cos(s.q[j]);
-                    let omc = sub(splat(1.0), cs);
+                    let (sn, cs) = o.sin_cos(s.q[j]);
+                    let omc = o.sub(splat(1.0), cs);
                     (
-                        arr9(|k| mad(sn, splat(l.b1[k]), mad(omc, splat(l.b2[k]), splat(l.r0[k])))),
+                        arr9(|k| {
+                            o.mad(
+                                sn,
+                                splat(l.b1[k]),
+                                o.mad(omc, splat(l.b2[k]), splat(l.r0[k])),
+                            )
+                        }),
                         v3s(&l.t0),
                     )
                 }
@@ -1158,7 +1313,7 @@ impl BatchChecker {
                     let x = s.q[j];
                     (
                         arr9(|k| splat(l.r0[k])),
-                        arr3(|k| mad(x, splat(l.dir[k]), splat(l.t0[k]))),
+                        arr3(|k| o.mad(x, splat(l.dir[k]), splat(l.t0[k]))),
                     )
                 }
             };
@@ -1167,13 +1322,13 @@ impl BatchChecker {
                 s.pos[0] = tl;
             } else {
                 let (pr, pp) = (s.rot[l.parent], s.pos[l.parent]);
-                s.rot[i] = mat_mat(&pr, &rl);
+                s.rot[i] = mat_mat(o, &pr, &rl);
                 let m = &pr;
                 s.pos[i] = arr3(|k| {
-                    mad(
+                    o.mad(
                         m[3 * k],
                         tl[0],
-                        mad(m[3 * k + 1], tl[1], mad(m[3 * k + 2], tl[2], pp[k])),
+                        o.mad(m[3 * k + 1], tl[1], o.mad(m[3 * k + 2], tl[2], pp[k])),
                     )
                 });
             }
@@ -1181,20 +1336,13 @@ impl BatchChecker {
     }
 
     #[inline(always)]
-    fn eval_impl(&self, s: &mut Scratch) {
+    fn eval_impl<O: Ops>(&self, o: O, s: &mut Scratch) {
         s.generation += 1;
         let generation = s.generation;
-        // forward kinematics
-        #[cfg(target_arch = "x86_64")]
-        match self.v3 {
-            Some(simd) => fk_avx2::forward(simd, &self.fk, s),
-            None => self.forward(s),
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        self.forward(s);
+        self.forward(o, s);
         for (li, l) in self.links.iter().enumerate() {
-            let c = mat_vec(&s.rot[l.link], &l.center);
-            s.lc[li] = arr3(|k| add(c[k], s.pos[l.link][k]));
+            let c = mat_vec(o, &s.rot[l.link], &l.center);
+            s.lc[li] = arr3(|k| o.add(c[k], s.pos[l.link][k]));
         }
         let mut up = splat(f32::INFINITY);
         // the environment, link by link from the tip (where collisions are likeliest;
@@ -1207,7 +1355,7 @@ impl BatchChecker {
             let mut best = splat(f32::INFINITY);
             if l.moving && bit(&s.active, li) {
                 for ei in 0..self.env.len() {
-                    self.link_env(s, li, ei, cap, &mut best, &mut up, generation);
+                    self.link_env(o, s, li, ei, cap, &mut best, &mut up, generation);
                     if !all_ge(up, splat(s.early)) {
                         s.up = up;
                         s.invalid = true;
@@ -1227,8 +1375,8 @@ impl BatchChecker {
                 continue;
             }
             let (la, lb) = (la as usize, lb as usize);
-            let d = sub(
-                norm3(&sub3(&s.lc[la], &s.lc[lb])),
+            let d = o.sub(
+                norm3(o, &sub3(o, &s.lc[la], &s.lc[lb])),
                 splat(self.links[la].radius + self.links[lb].radius),
             );
             let mut best = d;
@@ -1241,55 +1389,55 @@ impl BatchChecker {
                         self.links[self.part_link[i]].link,
                         self.links[self.part_link[k]].link,
                     );
-                    let ca = self.part_center(s, i, lia);
-                    let cb = self.part_center(s, k, lib);
-                    let d = sub(norm3(&sub3(&ca, &cb)), splat(pa.radius + pb.radius));
-                    if all_ge(d, vmin(best, cap)) {
-                        best = vmin(best, d);
+                    let ca = self.part_center(o, s, i, lia);
+                    let cb = self.part_center(o, s, k, lib);
+                    let d = o.sub(norm3(o, &sub3(o, &ca, &cb)), splat(pa.radius + pb.radius));
+                    if all_ge(d, o.vmin(best, cap)) {
+                        best = o.vmin(best, d);
                         continue;
                     }
                     let (lo, u) = match (pa.boxed, pb.boxed) {
                         (Some(x), Some(y)) => {
-                            let bx = self.placed_box(s, x, lia);
-                            let by = self.placed_box(s, y, lib);
+                            let bx = self.placed_box(o, s, x, lia);
+                            let by = self.placed_box(o, s, y, lib);
                             let axes: [V3; 3] = arr3(|j| [by.rot[j], by.rot[3 + j], by.rot[6 + j]]);
-                            (sat(&bx, &by.c, &axes, &by.h), splat(f32::INFINITY))
+                            (sat(o, &bx, &by.c, &axes, &by.h), splat(f32::INFINITY))
                         }
-                        (Some(x), None) => self.box_spheres(s, x, lia, k, lib, generation),
-                        (None, Some(y)) => self.box_spheres(s, y, lib, i, lia, generation),
+                        (Some(x), None) => self.box_spheres(o, s, x, lia, k, lib, generation),
+                        (None, Some(y)) => self.box_spheres(o, s, y, lib, i, lia, generation),
                         (None, None) if pa.seg.is_some() && pb.seg.is_some() => {
                             let (Some((a0, a1, ra, ea)), Some((b0, b1, rb, eb))) = (pa.seg, pb.seg)
                             else {
                                 unreachable!("both segments checked")
                             };
-                            let (p1, q1) = self.part_segment(s, i, lia, &a0, &a1);
-                            let (p2, q2) = self.part_segment(s, k, lib, &b0, &b1);
-                            let d = segment_segment(&p1, &q1, &p2, &q2);
-                            let lo = sub(d, splat(ra + rb));
+                            let (p1, q1) = self.part_segment(o, s, i, lia, &a0, &a1);
+                            let (p2, q2) = self.part_segment(o, s, k, lib, &b0, &b1);
+                            let d = segment_segment(o, &p1, &q1, &p2, &q2);
+                            let lo = o.sub(d, splat(ra + rb));
                             (lo, if ea && eb { lo } else { splat(f32::INFINITY) })
                         }
                         (None, None) => {
-                            self.place_spheres(s, i, lia, generation);
-                            self.place_spheres(s, k, lib, generation);
+                            self.place_spheres(o, s, i, lia, generation);
+                            self.place_spheres(o, s, k, lib, generation);
                             let (mut lo, mut u) = (splat(f32::INFINITY), splat(f32::INFINITY));
                             for x in pa.s0..pa.s1 {
                                 for y in pb.s0..pb.s1 {
-                                    let d = norm3(&sub3(&s.sc[x], &s.sc[y]));
-                                    lo = vmin(
+                                    let d = norm3(o, &sub3(o, &s.sc[x], &s.sc[y]));
+                                    lo = o.vmin(
                                         lo,
-                                        sub(d, splat(self.sphere_r[x] + self.sphere_r[y])),
+                                        o.sub(d, splat(self.sphere_r[x] + self.sphere_r[y])),
                                     );
-                                    u = vmin(
+                                    u = o.vmin(
                                         u,
-                                        sub(d, splat(self.sphere_in[x] + self.sphere_in[y])),
+                                        o.sub(d, splat(self.sphere_in[x] + self.sphere_in[y])),
                                     );
                                 }
                             }
                             (lo, u)
                         }
                     };
-                    best = vmin(best, lo);
-                    up = vmin(up, u);
+                    best = o.vmin(best, lo);
+                    up = o.vmin(up, u);
                 }
             }
             s.lo[b] = best;
@@ -1301,8 +1449,9 @@ impl BatchChecker {
     /// into only where below `cap` and `best`) and `up` (upper bounds).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn link_env(
+    fn link_env<O: Ops>(
         &self,
+        o: O,
         s: &mut Scratch,
         li: usize,
         ei: usize,
@@ -1312,39 +1461,39 @@ impl BatchChecker {
         generation: u64,
     ) {
         let (l, e, (ec, er)) = (&self.links[li], &self.env[ei], &self.env_ball[ei]);
-        let thr = vmin(*best, cap);
-        let d = sub(norm3(&sub3s(&s.lc[li], ec)), splat(l.radius + er));
+        let thr = o.vmin(*best, cap);
+        let d = o.sub(norm3(o, &sub3s(o, &s.lc[li], ec)), splat(l.radius + er));
         if all_ge(d, thr) {
-            *best = vmin(*best, d);
+            *best = o.vmin(*best, d);
             return;
         }
-        let d = sub(e.dist(&s.lc[li]), splat(l.radius));
+        let d = o.sub(e.dist(o, &s.lc[li]), splat(l.radius));
         if all_ge(d, thr) {
-            *best = vmin(*best, d);
+            *best = o.vmin(*best, d);
             return;
         }
         let exact = e.exact();
         for p in l.p0..l.p1 {
             let part = &self.parts[p];
-            let pc = self.part_center(s, p, l.link);
-            let d = sub(e.dist(&pc), splat(part.radius));
-            if all_ge(d, vmin(*best, cap)) {
-                *best = vmin(*best, d);
+            let pc = self.part_center(o, s, p, l.link);
+            let d = o.sub(e.dist(o, &pc), splat(part.radius));
+            if all_ge(d, o.vmin(*best, cap)) {
+                *best = o.vmin(*best, d);
                 continue;
             }
             if let Some(bi) = part.boxed {
-                let b = self.placed_box(s, bi, l.link);
-                let (lo, u) = box_env(&b, e);
-                *best = vmin(*best, lo);
-                *up = vmin(*up, u);
+                let b = self.placed_box(o, s, bi, l.link);
+                let (lo, u) = box_env(o, &b, e);
+                *best = o.vmin(*best, lo);
+                *up = o.vmin(*up, u);
                 continue;
             }
-            self.place_spheres(s, p, l.link, generation);
+            self.place_spheres(o, s, p, l.link, generation);
             for k in part.s0..part.s1 {
-                let d = e.dist(&s.sc[k]);
-                *best = vmin(*best, sub(d, splat(self.sphere_r[k])));
+                let d = e.dist(o, &s.sc[k]);
+                *best = o.vmin(*best, o.sub(d, splat(self.sphere_r[k])));
                 if exact {
-                    *up = vmin(*up, sub(d, splat(self.sphere_in[k])));
+                    *up = o.vmin(*up, o.sub(d, splat(self.sphere_in[k])));
                 }
             }
         }
@@ -1352,25 +1501,26 @@ impl BatchChecker {
 
     /// A point of link `link`'s frame placed in every lane.
     #[inline(always)]
-    fn place_point(&self, s: &Scratch, link: usize, p: &[f32; 3]) -> V3 {
-        let c = mat_vec(&s.rot[link], p);
-        arr3(|k| add(c[k], s.pos[link][k]))
+    fn place_point<O: Ops>(&self, o: O, s: &Scratch, link: usize, p: &[f32; 3]) -> V3 {
+        let c = mat_vec(o, &s.rot[link], p);
+        arr3(|k| o.add(c[k], s.pos[link][k]))
     }
 
     /// Part `p`'s sphere centre (on link `link`), placed once per batch.
     #[inline(always)]
-    fn part_center(&self, s: &mut Scratch, p: usize, link: usize) -> V3 {
+    fn part_center<O: Ops>(&self, o: O, s: &mut Scratch, p: usize, link: usize) -> V3 {
         if s.pc_gen[p] != s.generation {
             s.pc_gen[p] = s.generation;
-            s.pc[p] = self.place_point(s, link, &self.parts[p].center);
+            s.pc[p] = self.place_point(o, s, link, &self.parts[p].center);
         }
         s.pc[p]
     }
 
     /// Part `p`'s segment end points `a`, `b` (on link `link`), placed once per batch.
     #[inline(always)]
-    fn part_segment(
+    fn part_segment<O: Ops>(
         &self,
+        o: O,
         s: &mut Scratch,
         p: usize,
         link: usize,
@@ -1379,31 +1529,41 @@ impl BatchChecker {
     ) -> (V3, V3) {
         if s.pseg_gen[p] != s.generation {
             s.pseg_gen[p] = s.generation;
-            s.pseg[p] = (self.place_point(s, link, a), self.place_point(s, link, b));
+            s.pseg[p] = (
+                self.place_point(o, s, link, a),
+                self.place_point(o, s, link, b),
+            );
         }
         s.pseg[p]
     }
 
     #[inline(always)]
-    fn place_spheres(&self, s: &mut Scratch, part: usize, link: usize, generation: u64) {
+    fn place_spheres<O: Ops>(
+        &self,
+        o: O,
+        s: &mut Scratch,
+        part: usize,
+        link: usize,
+        generation: u64,
+    ) {
         if s.placed[part] == generation {
             return;
         }
         s.placed[part] = generation;
         let p = &self.parts[part];
         for k in p.s0..p.s1 {
-            s.sc[k] = self.place_point(s, link, &self.sphere_c[k]);
+            s.sc[k] = self.place_point(o, s, link, &self.sphere_c[k]);
         }
     }
 
     #[inline(always)]
-    fn placed_box(&self, s: &mut Scratch, bi: usize, link: usize) -> PlacedBox {
+    fn placed_box<O: Ops>(&self, o: O, s: &mut Scratch, bi: usize, link: usize) -> PlacedBox {
         let b = &self.boxes[bi];
         if s.box_gen[bi] != s.generation {
             s.box_gen[bi] = s.generation;
             s.boxes[bi] = PlacedBoxStore {
-                c: self.place_point(s, link, &b.c),
-                rot: mat_mat_s(&s.rot[link], &b.rot),
+                c: self.place_point(o, s, link, &b.c),
+                rot: mat_mat_s(o, &s.rot[link], &b.rot),
             };
         }
         let st = s.boxes[bi];
@@ -1416,8 +1576,10 @@ impl BatchChecker {
 
     /// Box `bi` (on link `bl`) against part `part`'s spheres (on link `pl`).
     #[inline(always)]
-    fn box_spheres(
+    #[allow(clippy::too_many_arguments)]
+    fn box_spheres<O: Ops>(
         &self,
+        o: O,
         s: &mut Scratch,
         bi: usize,
         bl: usize,
@@ -1425,14 +1587,14 @@ impl BatchChecker {
         pl: usize,
         generation: u64,
     ) -> (V, V) {
-        let b = self.placed_box(s, bi, bl);
-        self.place_spheres(s, part, pl, generation);
+        let b = self.placed_box(o, s, bi, bl);
+        self.place_spheres(o, s, part, pl, generation);
         let p = &self.parts[part];
         let (mut lo, mut up) = (splat(f32::INFINITY), splat(f32::INFINITY));
         for k in p.s0..p.s1 {
-            let d = point_placed_box(&s.sc[k], &b);
-            lo = vmin(lo, sub(d, splat(self.sphere_r[k])));
-            up = vmin(up, sub(d, splat(self.sphere_in[k])));
+            let d = point_placed_box(o, &s.sc[k], &b);
+            lo = o.vmin(lo, o.sub(d, splat(self.sphere_r[k])));
+            up = o.vmin(up, o.sub(d, splat(self.sphere_in[k])));
         }
         (lo, up)
     }
@@ -1646,156 +1808,50 @@ fn bit(words: &[u64], k: usize) -> bool {
     words[k / 64] >> (k % 64) & 1 == 1
 }
 
-/// Forward kinematics written with AVX2 + FMA instructions through pulp's safe
-/// wrappers (the portable lane loops are vectorised by the compiler across the
-/// matrix entries, with gathers and store-to-load stalls, rather than across the
-/// lanes). The same operations as [`BatchChecker::forward`], fused where they are
-/// multiply-adds (rounding less), so [`BATCH_EPSILON`] covers both.
+/// [`sin_cos`] in AVX2 lanes (the reduction by fused multiply-adds).
 #[cfg(target_arch = "x86_64")]
-mod fk_avx2 {
-    use super::{FkLink, Joint, LANES, M3, Scratch, V, V3};
-    use pulp::x86::V3 as Avx2;
-    use std::arch::x86_64::__m256;
-
-    const _: () = assert!(LANES == 8);
-
-    #[inline(always)]
-    fn ld(v: V) -> __m256 {
-        pulp::cast(v)
-    }
-    #[inline(always)]
-    fn st(v: __m256) -> V {
-        pulp::cast(v)
-    }
-
-    /// [`super::sin_cos`] in AVX2 lanes (the reduction by fused multiply-adds).
-    #[inline(always)]
-    pub(super) fn sin_cos(simd: Avx2, x: __m256) -> (__m256, __m256) {
-        let (a, f) = (simd.avx, simd.fma);
-        let c = |v: f32| a._mm256_set1_ps(v);
-        const MAGIC: f32 = 12_582_912.0;
-        let k = a._mm256_sub_ps(
-            f._mm256_fmadd_ps(x, c(std::f32::consts::FRAC_2_PI), c(MAGIC)),
-            c(MAGIC),
-        );
-        let r = f._mm256_fnmadd_ps(k, c(1.570_312_5), x);
-        let r = f._mm256_fnmadd_ps(k, c(4.837_512_8e-4), r);
-        let r = f._mm256_fnmadd_ps(k, c(7.549_79e-8), r);
-        let z = a._mm256_mul_ps(r, r);
-        let ps = f._mm256_fmadd_ps(z, c(-1.951_529_6e-4), c(8.332_161e-3));
-        let ps = f._mm256_fmadd_ps(z, ps, c(-1.666_665_5e-1));
-        let sr = f._mm256_fmadd_ps(a._mm256_mul_ps(r, z), ps, r);
-        let pc = f._mm256_fmadd_ps(z, c(2.443_315_7e-5), c(-1.388_731_6e-3));
-        let pc = f._mm256_fmadd_ps(z, pc, c(4.166_664_6e-2));
-        let cr = f._mm256_fmadd_ps(
-            a._mm256_mul_ps(z, z),
-            pc,
-            f._mm256_fnmadd_ps(z, c(0.5), c(1.0)),
-        );
-        // quadrant k mod 4: odd quadrants swap sin and cos; signs from bit 1 of k
-        // and of k + 1
-        let ki = a._mm256_cvtps_epi32(k);
-        let i2 = simd.avx2;
-        let odd = i2._mm256_slli_epi32::<31>(ki);
-        let odd = a._mm256_castsi256_ps(odd);
-        let s0 = a._mm256_blendv_ps(sr, cr, odd);
-        let c0 = a._mm256_blendv_ps(cr, sr, odd);
-        let sign = |q| {
-            a._mm256_castsi256_ps(
-                i2._mm256_slli_epi32::<30>(i2._mm256_and_si256(q, a._mm256_set1_epi32(2))),
-            )
-        };
-        let s_sign = sign(ki);
-        let c_sign = sign(i2._mm256_add_epi32(ki, a._mm256_set1_epi32(1)));
-        (a._mm256_xor_ps(s0, s_sign), a._mm256_xor_ps(c0, c_sign))
-    }
-
-    /// [`super::BatchChecker::forward`] by AVX2 instructions.
-    #[inline(always)]
-    pub(super) fn forward(simd: Avx2, fk: &[FkLink], s: &mut Scratch) {
-        let (a, f) = (simd.avx, simd.fma);
-        let c = |v: f32| a._mm256_set1_ps(v);
-        for (i, l) in fk.iter().enumerate() {
-            if !l.needed {
-                continue;
-            }
-            let parent = |s: &Scratch| -> ([__m256; 9], [__m256; 3]) {
-                (s.rot[l.parent].map(ld), s.pos[l.parent].map(ld))
-            };
-            if i > 0 && l.ident && matches!(l.joint, Joint::Fixed) {
-                let (pr, pp) = parent(s);
-                let pos: [__m256; 3] = std::array::from_fn(|k| {
-                    f._mm256_fmadd_ps(
-                        pr[3 * k],
-                        c(l.t0[0]),
-                        f._mm256_fmadd_ps(
-                            pr[3 * k + 1],
-                            c(l.t0[1]),
-                            f._mm256_fmadd_ps(pr[3 * k + 2], c(l.t0[2]), pp[k]),
-                        ),
-                    )
-                });
-                s.rot[i] = s.rot[l.parent];
-                s.pos[i] = pos.map(st);
-                continue;
-            }
-            let (rl, tl): ([__m256; 9], [__m256; 3]) = match l.joint {
-                Joint::Fixed => (l.r0.map(c), l.t0.map(c)),
-                Joint::Revolute(j) => {
-                    let (sn, cs) = sin_cos(simd, ld(s.q[j]));
-                    let omc = a._mm256_sub_ps(c(1.0), cs);
-                    (
-                        std::array::from_fn(|k| {
-                            f._mm256_fmadd_ps(
-                                sn,
-                                c(l.b1[k]),
-                                f._mm256_fmadd_ps(omc, c(l.b2[k]), c(l.r0[k])),
-                            )
-                        }),
-                        l.t0.map(c),
-                    )
-                }
-                Joint::Prismatic(j) => {
-                    let x = ld(s.q[j]);
-                    (
-                        l.r0.map(c),
-                        std::array::from_fn(|k| f._mm256_fmadd_ps(x, c(l.dir[k]), c(l.t0[k]))),
-                    )
-                }
-            };
-            let (rot, pos): (M3, V3) = if i == 0 {
-                (rl.map(st), tl.map(st))
-            } else {
-                let (pr, pp) = parent(s);
-                let rot: [__m256; 9] = std::array::from_fn(|k| {
-                    let (r, col) = (k / 3, k % 3);
-                    f._mm256_fmadd_ps(
-                        pr[3 * r],
-                        rl[col],
-                        f._mm256_fmadd_ps(
-                            pr[3 * r + 1],
-                            rl[3 + col],
-                            a._mm256_mul_ps(pr[3 * r + 2], rl[6 + col]),
-                        ),
-                    )
-                });
-                let pos: [__m256; 3] = std::array::from_fn(|k| {
-                    f._mm256_fmadd_ps(
-                        pr[3 * k],
-                        tl[0],
-                        f._mm256_fmadd_ps(
-                            pr[3 * k + 1],
-                            tl[1],
-                            f._mm256_fmadd_ps(pr[3 * k + 2], tl[2], pp[k]),
-                        ),
-                    )
-                });
-                (rot.map(st), pos.map(st))
-            };
-            s.rot[i] = rot;
-            s.pos[i] = pos;
-        }
-    }
+#[inline(always)]
+fn sin_cos_avx2(
+    simd: pulp::x86::V3,
+    x: std::arch::x86_64::__m256,
+) -> (std::arch::x86_64::__m256, std::arch::x86_64::__m256) {
+    let (a, f) = (simd.avx, simd.fma);
+    let c = |v: f32| a._mm256_set1_ps(v);
+    const MAGIC: f32 = 12_582_912.0;
+    let k = a._mm256_sub_ps(
+        f._mm256_fmadd_ps(x, c(std::f32::consts::FRAC_2_PI), c(MAGIC)),
+        c(MAGIC),
+    );
+    let r = f._mm256_fnmadd_ps(k, c(1.570_312_5), x);
+    let r = f._mm256_fnmadd_ps(k, c(4.837_512_8e-4), r);
+    let r = f._mm256_fnmadd_ps(k, c(7.549_79e-8), r);
+    let z = a._mm256_mul_ps(r, r);
+    let ps = f._mm256_fmadd_ps(z, c(-1.951_529_6e-4), c(8.332_161e-3));
+    let ps = f._mm256_fmadd_ps(z, ps, c(-1.666_665_5e-1));
+    let sr = f._mm256_fmadd_ps(a._mm256_mul_ps(r, z), ps, r);
+    let pc = f._mm256_fmadd_ps(z, c(2.443_315_7e-5), c(-1.388_731_6e-3));
+    let pc = f._mm256_fmadd_ps(z, pc, c(4.166_664_6e-2));
+    let cr = f._mm256_fmadd_ps(
+        a._mm256_mul_ps(z, z),
+        pc,
+        f._mm256_fnmadd_ps(z, c(0.5), c(1.0)),
+    );
+    // quadrant k mod 4: odd quadrants swap sin and cos; signs from bit 1 of k
+    // and of k + 1
+    let ki = a._mm256_cvtps_epi32(k);
+    let i2 = simd.avx2;
+    let odd = i2._mm256_slli_epi32::<31>(ki);
+    let odd = a._mm256_castsi256_ps(odd);
+    let s0 = a._mm256_blendv_ps(sr, cr, odd);
+    let c0 = a._mm256_blendv_ps(cr, sr, odd);
+    let sign = |q| {
+        a._mm256_castsi256_ps(
+            i2._mm256_slli_epi32::<30>(i2._mm256_and_si256(q, a._mm256_set1_epi32(2))),
+        )
+    };
+    let s_sign = sign(ki);
+    let c_sign = sign(i2._mm256_add_epi32(ki, a._mm256_set1_epi32(1)));
+    (a._mm256_xor_ps(s0, s_sign), a._mm256_xor_ps(c0, c_sign))
 }
 
 /// [`BatchChecker::eval_impl`] as a [`pulp::WithSimd`] operation: the whole batch is
@@ -1811,7 +1867,11 @@ impl pulp::WithSimd for Eval<'_> {
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) {
-        self.checker.eval_impl(self.s);
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = self.checker.v3 {
+            return self.checker.eval_impl(Avx2Ops(simd), self.s);
+        }
+        self.checker.eval_impl(Portable, self.s);
     }
 }
 
@@ -1868,21 +1928,48 @@ mod tests {
         assert!(worst < 3e-7, "worst error {worst:e}");
     }
 
-    /// The AVX2 kernels compute what the portable lane loops do (skipped on CPUs
-    /// without AVX2 + FMA).
+    /// The AVX2 lane operations compute what the portable lane loops do, and so
+    /// do the forward kinematics built on them (skipped on CPUs without AVX2 + FMA).
     #[cfg(target_arch = "x86_64")]
     #[test]
-    fn avx2_sin_cos_and_forward_kinematics_match_the_portable_ones() {
+    fn avx2_operations_and_forward_kinematics_match_the_portable_ones() {
         use crate::{CheckerOptions, CollisionWorld, RobotCollider};
         let Some(simd) = pulp::x86::V3::try_new() else {
             eprintln!("no AVX2 + FMA on this CPU: nothing to check");
             return;
         };
+        let avx = Avx2Ops(simd);
+        let mut state = 3u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) as f32 * 2.0 - 1.0
+        };
+        let mut v = || -> V {
+            let mut x = [0.0f32; LANES];
+            x.iter_mut().for_each(|x| *x = 3.0 * next());
+            x
+        };
+        for _ in 0..1000 {
+            let (a, b, c) = (v(), v(), v());
+            let p = Portable;
+            assert_eq!(avx.add(a, b), p.add(a, b));
+            assert_eq!(avx.sub(a, b), p.sub(a, b));
+            assert_eq!(avx.mul(a, b), p.mul(a, b));
+            assert_eq!(avx.muls(a, b[0]), p.muls(a, b[0]));
+            assert_eq!(avx.vmin(a, b), p.vmin(a, b));
+            assert_eq!(avx.vmax(a, b), p.vmax(a, b));
+            assert_eq!(avx.vabs(a), p.vabs(a));
+            assert_eq!(avx.vsqrt(avx.vabs(a)), p.vsqrt(p.vabs(a)));
+            // fused: within one rounding of the separate operations
+            let (f, u) = (avx.mad(a, b, c), p.mad(a, b, c));
+            for l in 0..LANES {
+                assert!((f[l] - u[l]).abs() <= 1e-6 * (1.0 + (a[l] * b[l]).abs()));
+            }
+        }
         let mut worst = 0.0f64;
         for i in -2500..=2500 {
             let x: V = lanes(|l| (i * 8 + l as i32) as f32 * 1e-3);
-            let (s, c) = fk_avx2::sin_cos(simd, pulp::cast(x));
-            let (s, c): (V, V) = (pulp::cast(s), pulp::cast(c));
+            let (s, c) = avx.sin_cos(x);
             let (sp, cp) = sin_cos(x);
             for l in 0..LANES {
                 let xf = f64::from(x[l]);
@@ -1917,27 +2004,89 @@ mod tests {
         let geometry = model.geometry();
         let robot = Arc::new(RobotCollider::from_kinematics(model, &geometry).expect("robot"));
         let mut world = CollisionWorld::new();
+        // obstacles of every kind near the arm
+        let obstacles = [
+            (
+                Shape::Box {
+                    half_extents: nalgebra::Vector3::new(0.1, 0.2, 0.05),
+                },
+                Pose::translation(0.3, 0.3, 0.5),
+            ),
+            (
+                Shape::Cylinder {
+                    half_length: 0.2,
+                    radius: 0.05,
+                },
+                Pose::translation(-0.3, 0.2, 0.4),
+            ),
+            (
+                Shape::Capsule {
+                    half_length: 0.15,
+                    radius: 0.04,
+                },
+                Pose::translation(0.2, -0.4, 0.3),
+            ),
+            (
+                Shape::Sphere { radius: 0.08 },
+                Pose::translation(-0.2, -0.3, 0.6),
+            ),
+        ];
+        for (k, (shape, pose)) in obstacles.iter().enumerate() {
+            world
+                .add_static(&format!("o{k}"), shape, *pose)
+                .expect("obstacle");
+        }
         let id = world
             .add_robot("arm", robot, Pose::identity(), &[0.0; 3])
             .expect("arm");
         let c = BatchChecker::new(&world, id, CheckerOptions::default()).expect("checker");
         assert!(c.fk.iter().any(|l| matches!(l.joint, Joint::Prismatic(_))));
-        let mut state = 3u64;
-        let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
-            ((state >> 11) as f64 / (1u64 << 53) as f64) as f32 * 2.0 - 1.0
+        // the whole checker on both: the same answers, bounds within rounding
+        let mut portable = c.clone();
+        portable.v3 = None;
+        // (the prismatic joint within its limits)
+        let mut q = || -> Vec<f64> {
+            let x = v();
+            vec![
+                0.8 * f64::from(x[0]),
+                0.8 * f64::from(x[1]),
+                0.15 * f64::from(x[2]),
+            ]
         };
+        let (mut differ, mut valid, mut moves) = (0, 0, 0);
+        for _ in 0..300 {
+            let (a, b) = (q(), q());
+            assert_eq!(c.is_valid(&a), portable.is_valid(&a), "{a:?}");
+            valid += usize::from(c.is_valid(&a));
+            moves += usize::from(c.check_motion(&a, &b).is_valid());
+            let (x, y) = (
+                c.clearance_bounds(&a).unwrap(),
+                portable.clearance_bounds(&a).unwrap(),
+            );
+            assert!(
+                (x.env - y.env).abs() < 1e-5 && (x.own - y.own).abs() < 1e-5,
+                "{x:?} vs {y:?}"
+            );
+            differ += usize::from(
+                c.check_motion(&a, &b).is_valid() != portable.check_motion(&a, &b).is_valid(),
+            );
+        }
+        // (a segment certified by one rounding and refuted by the other is possible
+        // only at a graze; none of these is one)
+        assert_eq!(differ, 0);
+        assert!(
+            valid > 30 && valid < 270 && moves > 10 && moves < 270,
+            "{valid} {moves}"
+        );
         with_scratch(|s| {
             c.prepare(s);
             for _ in 0..200 {
                 for j in 0..3 {
-                    let mut v = [0.0f32; LANES];
-                    v.iter_mut().for_each(|x| *x = 3.0 * next());
-                    s.q[j] = v;
+                    s.q[j] = v();
                 }
-                c.forward(s);
+                c.forward(Portable, s);
                 let (rot, pos) = (s.rot.clone(), s.pos.clone());
-                fk_avx2::forward(simd, &c.fk, s);
+                c.forward(avx, s);
                 for (a, b) in rot.iter().flatten().zip(s.rot.iter().flatten()) {
                     for l in 0..LANES {
                         assert!((a[l] - b[l]).abs() < 2e-6, "{} vs {}", a[l], b[l]);
@@ -2014,8 +2163,13 @@ mod tests {
             ([0.05, 0.15, 0.0], -0.05),
         ];
         for (p, want) in cases {
-            let d = point_box(&v3s(&p), &[0.0; 3], &rot, &h);
+            let d = point_box(Portable, &v3s(&p), &[0.0; 3], &rot, &h);
             assert!((d[0] - want).abs() < 1e-6, "{p:?}: {} vs {want}", d[0]);
+            #[cfg(target_arch = "x86_64")]
+            if let Some(simd) = pulp::x86::V3::try_new() {
+                let d = point_box(Avx2Ops(simd), &v3s(&p), &[0.0; 3], &rot, &h);
+                assert!((d[0] - want).abs() < 1e-6, "{p:?}: {} vs {want}", d[0]);
+            }
         }
     }
 }
