@@ -91,43 +91,6 @@ fn arr9<T>(f: impl Fn(usize) -> T) -> [T; 9] {
 fn splat(x: f32) -> V {
     [x; LANES]
 }
-#[inline(always)]
-fn add(a: V, b: V) -> V {
-    lanes(|i| a[i] + b[i])
-}
-#[inline(always)]
-fn sub(a: V, b: V) -> V {
-    lanes(|i| a[i] - b[i])
-}
-#[inline(always)]
-fn mul(a: V, b: V) -> V {
-    lanes(|i| a[i] * b[i])
-}
-/// `a * b + c`.
-#[inline(always)]
-fn mad(a: V, b: V, c: V) -> V {
-    lanes(|i| a[i] * b[i] + c[i])
-}
-#[inline(always)]
-fn muls(a: V, s: f32) -> V {
-    lanes(|i| a[i] * s)
-}
-#[inline(always)]
-fn vmin(a: V, b: V) -> V {
-    lanes(|i| if a[i] < b[i] { a[i] } else { b[i] })
-}
-#[inline(always)]
-fn vmax(a: V, b: V) -> V {
-    lanes(|i| if a[i] > b[i] { a[i] } else { b[i] })
-}
-#[inline(always)]
-fn vabs(a: V) -> V {
-    lanes(|i| a[i].abs())
-}
-#[inline(always)]
-fn vsqrt(a: V) -> V {
-    lanes(|i| a[i].sqrt())
-}
 /// Whether every lane of `a` is at least `b`.
 #[inline(always)]
 fn all_ge(a: V, b: V) -> bool {
@@ -165,39 +128,39 @@ struct Portable;
 impl Ops for Portable {
     #[inline(always)]
     fn add(self, a: V, b: V) -> V {
-        add(a, b)
+        lanes(|i| a[i] + b[i])
     }
     #[inline(always)]
     fn sub(self, a: V, b: V) -> V {
-        sub(a, b)
+        lanes(|i| a[i] - b[i])
     }
     #[inline(always)]
     fn mul(self, a: V, b: V) -> V {
-        mul(a, b)
+        lanes(|i| a[i] * b[i])
     }
     #[inline(always)]
     fn mad(self, a: V, b: V, c: V) -> V {
-        mad(a, b, c)
+        lanes(|i| a[i] * b[i] + c[i])
     }
     #[inline(always)]
     fn muls(self, a: V, s: f32) -> V {
-        muls(a, s)
+        lanes(|i| a[i] * s)
     }
     #[inline(always)]
     fn vmin(self, a: V, b: V) -> V {
-        vmin(a, b)
+        lanes(|i| if a[i] < b[i] { a[i] } else { b[i] })
     }
     #[inline(always)]
     fn vmax(self, a: V, b: V) -> V {
-        vmax(a, b)
+        lanes(|i| if a[i] > b[i] { a[i] } else { b[i] })
     }
     #[inline(always)]
     fn vabs(self, a: V) -> V {
-        vabs(a)
+        lanes(|i| a[i].abs())
     }
     #[inline(always)]
     fn vsqrt(self, a: V) -> V {
-        vsqrt(a)
+        lanes(|i| a[i].sqrt())
     }
     #[inline(always)]
     fn sin_cos(self, x: V) -> (V, V) {
@@ -307,7 +270,7 @@ fn sin_cos(x: V) -> (V, V) {
     const P3: f32 = 7.549_79e-8;
     let k = lanes(|i| (x[i] * TWO_OVER_PI + MAGIC) - MAGIC);
     let r = lanes(|i| ((x[i] - k[i] * P1) - k[i] * P2) - k[i] * P3);
-    let r2 = mul(r, r);
+    let r2 = Portable.mul(r, r);
     let sr = lanes(|i| {
         let z = r2[i];
         r[i] + r[i] * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4))
