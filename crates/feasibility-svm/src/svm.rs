@@ -861,6 +861,24 @@ mod avx512 {
         *V
     }
 
+    /// `f::<D>(args)` for the input width `D = len` (1 to [`crate::MAX_ENCODED_DIM`]),
+    /// `fallback` otherwise.
+    macro_rules! by_dim {
+        ($len:expr, $f:ident($($arg:expr),*), $fallback:expr) => {
+            match $len {
+                1 => $f::<1>($($arg),*),
+                2 => $f::<2>($($arg),*),
+                3 => $f::<3>($($arg),*),
+                4 => $f::<4>($($arg),*),
+                5 => $f::<5>($($arg),*),
+                6 => $f::<6>($($arg),*),
+                7 => $f::<7>($($arg),*),
+                _ => $fallback,
+            }
+        };
+    }
+    const _: () = assert!(crate::MAX_ENCODED_DIM == 7);
+
     /// The AVX-512 kernel (only built from [`v4`]'s token).
     #[derive(Clone, Copy)]
     pub(super) struct Kernel(pub(super) V4);
@@ -868,28 +886,20 @@ mod avx512 {
     impl GroupKernel for Kernel {
         #[inline(always)]
         fn sums(self, group_sv: &[f32], group_coef: &[f32], zz: f32, z2: &[f32]) -> [f32; LANES] {
-            macro_rules! with_dim {
-                ($($d:literal)*) => {
-                    match z2.len() {
-                        $($d => sums::<$d>(self.0, group_sv, group_coef, zz, z2),)*
-                        _ => group_sums(group_sv, group_coef, zz, z2),
-                    }
-                };
-            }
-            with_dim!(1 2 3 4 5 6 7)
+            by_dim!(
+                z2.len(),
+                sums(self.0, group_sv, group_coef, zz, z2),
+                group_sums(group_sv, group_coef, zz, z2)
+            )
         }
 
         #[inline(always)]
         fn refined_sums(self, sv64: &[f64], coef64: &[f64], zz: f64, z2: &[f64]) -> [f64; 3] {
-            macro_rules! with_dim {
-                ($($d:literal)*) => {
-                    match z2.len() {
-                        $($d => refined::<$d>(self.0, sv64, coef64, zz, z2),)*
-                        _ => super::refined_sums(sv64, coef64, zz, z2),
-                    }
-                };
-            }
-            with_dim!(1 2 3 4 5 6 7)
+            by_dim!(
+                z2.len(),
+                refined(self.0, sv64, coef64, zz, z2),
+                super::refined_sums(sv64, coef64, zz, z2)
+            )
         }
     }
 
