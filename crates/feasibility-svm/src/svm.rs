@@ -492,22 +492,40 @@ impl FastRbf {
     /// # Panics
     /// When `x` is shorter than `dim`.
     pub fn decision_bounded(&self, x: &[f64]) -> BoundedDecision {
+        self.dispatch(x, false)
+    }
+
+    /// The fast (or, with `refined`, the refined) path on the CPU's best lanes: the
+    /// AVX-512 kernel where the CPU has it, else the portable loops through pulp's
+    /// run-time choice (each checked once).
+    fn dispatch(&self, x: &[f64], refined: bool) -> BoundedDecision {
         #[cfg(target_arch = "x86_64")]
         if let Some(simd) = avx512::v4() {
+            let kernel = avx512::Kernel(simd);
+            let lanes = if refined {
+                Lanes::RefinedAvx512(kernel)
+            } else {
+                Lanes::Avx512(kernel)
+            };
             return pulp::Simd::vectorize(
                 simd,
                 Decide {
                     rbf: self,
                     x,
-                    lanes: Lanes::Avx512(avx512::Kernel(simd)),
+                    lanes,
                 },
             );
         }
         static ARCH: std::sync::LazyLock<pulp::Arch> = std::sync::LazyLock::new(pulp::Arch::new);
+        let lanes = if refined {
+            Lanes::Refined
+        } else {
+            Lanes::Portable
+        };
         ARCH.dispatch(Decide {
             rbf: self,
             x,
-            lanes: Lanes::Portable,
+            lanes,
         })
     }
 
@@ -547,23 +565,7 @@ impl FastRbf {
     /// # Panics
     /// When `x` is shorter than `dim`.
     pub fn decision_refined(&self, x: &[f64]) -> BoundedDecision {
-        #[cfg(target_arch = "x86_64")]
-        if let Some(simd) = avx512::v4() {
-            return pulp::Simd::vectorize(
-                simd,
-                Decide {
-                    rbf: self,
-                    x,
-                    lanes: Lanes::RefinedAvx512(avx512::Kernel(simd)),
-                },
-            );
-        }
-        static ARCH: std::sync::LazyLock<pulp::Arch> = std::sync::LazyLock::new(pulp::Arch::new);
-        ARCH.dispatch(Decide {
-            rbf: self,
-            x,
-            lanes: Lanes::Refined,
-        })
+        self.dispatch(x, true)
     }
 
     #[inline(always)]
