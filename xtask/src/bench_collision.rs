@@ -18,7 +18,7 @@
 //!   random obstacle layouts and the 3 strips.
 
 use anyhow::{Context, Result};
-use geom_gjk::testbed::Testbed;
+use testbed::SceneWorld;
 use geom_gjk::{ArmChecker, CheckerOptions, RobotCollider, TaskRules, ToolModel};
 use indicatif::ProgressBar;
 use kin_urdf::RobotModel;
@@ -31,7 +31,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 use tamp_core::planning::{BoxSampler, uniform01};
-use tamp_core::scene::Scene;
+use tamp_planner::scene::Scene;
 use tamp_core::{Pose, StateSampler};
 
 /// Arguments of `cargo xtask bench-collision`.
@@ -93,6 +93,9 @@ fn load(scene: &Scene, assets: &std::path::Path) -> Result<Vec<(String, Arc<Robo
 
 /// Runs the benchmark.
 pub fn run(args: Args) -> Result<()> {
+    if args.configs == 0 {
+        anyhow::bail!("--configs must be at least 1");
+    }
     let assets = crate::repo_root().join("assets");
     let scene = Scene::from_file(assets.join("scenes/testbed.toml"))?;
     let models = load(&scene, &assets)?;
@@ -100,7 +103,7 @@ pub fn run(args: Args) -> Result<()> {
         .iter()
         .map(|(n, m)| (n.as_str(), Arc::clone(m)))
         .collect();
-    let mut bed = Testbed::new(&scene, &refs)?;
+    let mut bed = SceneWorld::new(&scene, &refs)?;
     let mut rng = Pcg64::seed_from_u64(args.seed);
     bed.place_obstacles(&scene, &mut rng)?;
 
@@ -185,7 +188,7 @@ pub fn run(args: Args) -> Result<()> {
     out.insert("naive_config_ns_median".into(), json!(naive_med));
 
     // the rules
-    let rules = TaskRules::from_scene(&scene)?;
+    let rules = testbed::world::task_rules(&scene)?;
     let top = scene.surface_height();
     let half = [scene.surface.size[0] / 2.0, scene.surface.size[1] / 2.0];
     let sc = scene.surface.center;
@@ -237,7 +240,7 @@ pub fn run(args: Args) -> Result<()> {
         format!("{:.0} % feasible", 100.0 * ok_count as f64 / n_rule as f64),
     ));
 
-    if let Some(sp) = scene.robot_with_role(tamp_core::scene::RobotRole::Gripper) {
+    if let Some(sp) = scene.robot_with_role(tamp_planner::scene::RobotRole::Gripper) {
         let model = &models
             .iter()
             .find(|(n, _)| *n == sp.name)
@@ -270,7 +273,7 @@ pub fn run(args: Args) -> Result<()> {
     let strips = scene.strips().len();
     let mut clear = 0usize;
     for layout in 0..500u64 {
-        let mut b2 = Testbed::new(&scene, &refs)?;
+        let mut b2 = SceneWorld::new(&scene, &refs)?;
         let mut r2 = Pcg64::seed_from_u64(args.seed.wrapping_add(1000 + layout));
         b2.place_obstacles(&scene, &mut r2)?;
         for k in 0..strips {
@@ -308,15 +311,15 @@ pub fn run(args: Args) -> Result<()> {
     out.insert("configs_per_arm".into(), json!(args.configs));
     out.insert("seed".into(), json!(args.seed));
 
-    println!("{:<40} {:>12}  notes", "check", "median ns");
+    outln!("{:<40} {:>12}  notes", "check", "median ns");
     for (what, ns, note) in &rows {
-        println!("{what:<40} {ns:>12.0}  {note}");
+        outln!("{what:<40} {ns:>12.0}  {note}");
     }
     let v = Value::Object(out);
     if let Some(p) = &args.json {
         std::fs::write(p, serde_json::to_string_pretty(&v)?)
             .with_context(|| format!("writing `{}`", p.display()))?;
-        eprintln!("written {}", p.display());
+        eoutln!("written {}", p.display());
     }
     Ok(())
 }

@@ -3,7 +3,9 @@
 //! random scenes (the same scenes with and without prediction) and the planning time,
 //! success rate, motion plans tried and rule prunes are reported.
 
-use crate::testbed::{Testbed, TestbedGeometry};
+use testbed::Testbed;
+use testbed::bed::{mix, motion_planners};
+use testbed::census::census;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use motion_rrt::{RrtConnect, RrtConnectConfig};
@@ -14,12 +16,15 @@ use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Duration;
 use tamp_core::planning::BoxSampler;
-use tamp_core::task::grasp::{GraspParams, grasp_modes, grasp_pose};
-use tamp_core::task::{
+use tamp_planner::grasp::{GraspParams, grasp_modes, grasp_pose};
+use tamp_planner::{
     ArmId, ObstacleState, RuleSwitches, TaskGeometry, TaskPlanner, TaskPlannerConfig, TaskSpec,
     TaskState, TrapezoidTimer, random_obstacles,
 };
 use tamp_core::{FeasibilityPredictor, InverseKinematics, Kinematics, MotionPlanner};
+
+/// The longest job timeout taken (s): a day.
+const MAX_TIMEOUT_S: f64 = 86_400.0;
 
 /// Arguments of `cargo xtask bench-plan`.
 #[derive(clap::Args)]
@@ -89,29 +94,6 @@ pub struct Row {
     pub prunes: [f64; 3],
 }
 
-/// Obstacle mix for a count: (A, B).
-pub fn mix(n: u32) -> (u32, u32) {
-    match n {
-        0 => (0, 0),
-        1 => (1, 0),
-        2 => (1, 1),
-        3 => (2, 1),
-        n => (n - n / 3, n / 3),
-    }
-}
-
-/// The free-motion planners of both arms.
-pub fn motion_planners(bed: &Testbed) -> Result<[RrtConnect<BoxSampler>; 2]> {
-    let make = |id: ArmId| -> Result<RrtConnect<BoxSampler>> {
-        let limits = bed.arm(id).model.joint_limits().to_vec();
-        Ok(RrtConnect::new(
-            BoxSampler::new(limits),
-            RrtConnectConfig::default(),
-        )?)
-    };
-    Ok([make(ArmId::Wiper)?, make(ArmId::Gripper)?])
-}
-
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
     let root = crate::repo_root();
@@ -120,8 +102,11 @@ pub fn run(args: Args) -> Result<()> {
         .unwrap_or_else(|| root.join("assets/scenes/testbed.toml"));
     let models = args.models.unwrap_or_else(|| root.join("assets/models"));
     let bed = Testbed::load(&scene, &models)?;
-    if !(args.timeout > 0.0 && args.timeout.is_finite()) {
-        bail!("--timeout must be a positive number of seconds");
+    if args.trials == 0 {
+        bail!("--trials must be at least 1");
+    }
+    if !(args.timeout > 0.0 && args.timeout <= MAX_TIMEOUT_S) {
+        bail!("--timeout must be in (0, {MAX_TIMEOUT_S}] s, got {}", args.timeout);
     }
     let mut settings = Vec::new();
     for p in &args.prediction {
@@ -132,7 +117,7 @@ pub fn run(args: Args) -> Result<()> {
         }
     }
     if settings.contains(&true) && bed.arms.iter().any(|a| a.predictor.is_none()) {
-        eprintln!(
+        eoutln!(
             "note: no reachability model in {} for some arm: its robot-scope rule is off",
             models.display()
         );
@@ -206,7 +191,7 @@ pub fn run(args: Args) -> Result<()> {
                         }
                         (plan.stats, true)
                     }
-                    Err(tamp_core::task::TaskError::Timeout { stats, cause }) => {
+                    Err(tamp_planner::TaskError::Timeout { stats, cause }) => {
                         if !stuck.is_empty() {
                             say(
                                 &bar,
@@ -292,7 +277,7 @@ pub fn run(args: Args) -> Result<()> {
 /// Prints above the progress bar, or plainly when the bar is hidden (no terminal).
 fn say(bar: &ProgressBar, msg: String) {
     if bar.is_hidden() {
-        eprintln!("{msg}");
+        eoutln!("{msg}");
     } else {
         bar.println(msg);
     }
@@ -308,7 +293,7 @@ fn summary(v: &[f64]) -> (f64, f64, f64) {
 }
 
 fn print_table(rows: &[Row]) {
-    println!(
+    outln!(
         "{:>10} {:>6} {:>10} {:>8} {:>9} {:>9} {:>9} {:>8} {:>22}",
         "obstacles",
         "(A,B)",
@@ -321,7 +306,7 @@ fn print_table(rows: &[Row]) {
         "prunes swept/obj/robot"
     );
     for r in rows {
-        println!(
+        outln!(
             "{:>10} {:>6} {:>10} {:>7.0}% {:>9.3} {:>9.3} {:>9.3} {:>8.1} {:>8.1}/{:.1}/{:.1}",
             r.obstacles,
             format!("({},{})", r.a, r.b),
@@ -338,484 +323,3 @@ fn print_table(rows: &[Row]) {
     }
 }
 
-/// Where an obstacle taken off the board is put by the census (far from everything).
-fn far_away() -> tamp_core::Pose {
-    tamp_core::Pose::translation(1e6, 1e6, -1e6)
-}
-
-/// The stages of [`grasp_funnel`], in order.
-const FUNNEL: [&str; 6] = [
-    "grasps",
-    "tool rule alone",
-    "with the others",
-    "robot scope",
-    "pre-grasp IK",
-    "approach",
-];
-
-/// How many grasps of obstacle `i` in `state`, on a grid of its modes (the face it
-/// rests on left out), 9 tilts and 5 slides, pass each stage of [`FUNNEL`] in turn: the
-/// tool rule with the other obstacles away, the tool rule, the robot-scope
-/// prediction (grasp and pre-grasp), a valid IK solution of the pre-grasp (3 tries),
-/// a valid straight approach from it to the grasp.
-fn grasp_funnel(
-    bed: &Testbed,
-    spec: &TaskSpec,
-    geometry: &TestbedGeometry<'_>,
-    state: &TaskState,
-    i: usize,
-    rng: &mut dyn rand::Rng,
-) -> [u32; 6] {
-    let arm = bed.arm(ArmId::Gripper);
-    let base_inv = arm.base.inverse();
-    let validator = geometry.motion_validator(state, ArmId::Gripper);
-    let contact = geometry.contact_validator(state, ArmId::Gripper, i);
-    let o = &spec.obstacles[i];
-    let ObstacleState::Resting { pose } = state.obstacles[i] else {
-        return [0; 6];
-    };
-    let mut alone = state.clone();
-    for (j, st) in alone.obstacles.iter_mut().enumerate() {
-        if j != i {
-            *st = ObstacleState::Resting { pose: far_away() };
-        }
-    }
-    let mut n = [0u32; 6];
-    for (mode, slide_half) in grasp_modes(&o.size, &spec.grasp) {
-        let sign = if mode.positive { 1.0 } else { -1.0 };
-        if (pose.rotation * Vector3::ith(mode.normal_axis, sign)).z < -0.5 {
-            continue;
-        }
-        for ti in -4..=4 {
-            for si in -2..=2 {
-                let params = GraspParams {
-                    mode,
-                    tilt: f64::from(ti) / 4.0 * spec.grasp.max_tilt,
-                    slide: f64::from(si) / 2.0 * slide_half,
-                };
-                let tool = pose * grasp_pose(&o.size, &params, &spec.grasp);
-                let pre = tool * Translation3::new(0.0, 0.0, -spec.approach);
-                n[0] += 1;
-                if !geometry.grasp_clear(&alone, i, &tool) {
-                    continue;
-                }
-                n[1] += 1;
-                if !geometry.grasp_clear(state, i, &tool) {
-                    continue;
-                }
-                n[2] += 1;
-                if let Some(p) = &arm.predictor
-                    && !(p.predict(&(base_inv * tool)).feasible
-                        && p.predict(&(base_inv * pre)).feasible)
-                {
-                    continue;
-                }
-                n[3] += 1;
-                let Some(qp) = (0..3).find_map(|_| {
-                    arm.ik
-                        .solve(&(base_inv * pre), None, rng)
-                        .ok()
-                        .filter(|s| validator.is_valid(&s.q))
-                }) else {
-                    continue;
-                };
-                n[4] += 1;
-                let Ok(qg) = arm.ik.solve(&(base_inv * tool), Some(&qp.q), rng) else {
-                    continue;
-                };
-                if contact.check_motion(&qp.q, &qg.q).is_valid() {
-                    n[5] += 1;
-                }
-            }
-        }
-    }
-    n
-}
-
-/// What `bench-plan --census` finds in one job.
-struct Census {
-    /// The report, one line per obstacle and a verdict.
-    lines: Vec<String>,
-    /// The obstacles that can never be taken: after every other one that can has been
-    /// taken off the board (one by one, each as soon as one grid grasp of it passes
-    /// every stage of [`grasp_funnel`]), none of their grid grasps does.
-    stuck: Vec<usize>,
-}
-
-/// The census of one job: per obstacle its [`grasp_funnel`], then the obstacles taken
-/// off the board one by one while one can be, and those left (see [`Census::stuck`]).
-fn census(
-    bed: &Testbed,
-    spec: &TaskSpec,
-    geometry: &TestbedGeometry<'_>,
-    rng: &mut dyn rand::Rng,
-) -> Census {
-    let mut state = TaskState::initial(spec);
-    let funnel_line = |name: &str, n: [u32; 6]| {
-        let stages: Vec<String> = FUNNEL
-            .iter()
-            .zip(n)
-            .map(|(s, k)| format!("{s} {k}"))
-            .collect();
-        format!("  {name}: {}", stages.join(" | "))
-    };
-    let mut lines = Vec::new();
-    for (i, o) in spec.obstacles.iter().enumerate() {
-        let n = grasp_funnel(bed, spec, geometry, &state, i, rng);
-        let t = o.initial.translation;
-        let name = format!(
-            "{} at ({:.3}, {:.3}) yaw {:.2}",
-            o.name,
-            t.x,
-            t.y,
-            o.initial.rotation.euler_angles().2
-        );
-        lines.push(funnel_line(&name, n));
-    }
-    let on_board = |st: &TaskState, i: usize| matches!(st.obstacles[i], ObstacleState::Resting { pose } if pose.translation.z > -1.0);
-    let mut order = Vec::new();
-    while let Some(i) = (0..spec.obstacles.len())
-        .find(|&i| on_board(&state, i) && grasp_funnel(bed, spec, geometry, &state, i, rng)[5] > 0)
-    {
-        state.obstacles[i] = ObstacleState::Resting { pose: far_away() };
-        order.push(spec.obstacles[i].name.as_str());
-    }
-    let stuck: Vec<usize> = (0..spec.obstacles.len())
-        .filter(|&i| on_board(&state, i))
-        .collect();
-    for &i in &stuck {
-        let n = grasp_funnel(bed, spec, geometry, &state, i, rng);
-        let name = format!("{} once the others are off", spec.obstacles[i].name);
-        lines.push(funnel_line(&name, n));
-    }
-    let names: Vec<&str> = stuck
-        .iter()
-        .map(|&i| spec.obstacles[i].name.as_str())
-        .collect();
-    lines.push(format!(
-        "  taken off one by one: {}; never graspable: {}",
-        if order.is_empty() {
-            "none".to_string()
-        } else {
-            order.join(" ")
-        },
-        if names.is_empty() {
-            "none".to_string()
-        } else {
-            names.join(" ")
-        }
-    ));
-    Census { lines, stuck }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::mix;
-
-    #[test]
-    fn obstacle_mixes_follow_the_paper_then_two_to_one() {
-        assert_eq!(mix(0), (0, 0));
-        assert_eq!(mix(1), (1, 0));
-        assert_eq!(mix(2), (1, 1));
-        assert_eq!(mix(3), (2, 1));
-        assert_eq!(mix(6), (4, 2));
-        assert_eq!(mix(10), (7, 3));
-    }
-}
-
-#[cfg(test)]
-mod testbed_tests {
-    //! The task planner on the real test bed: plans valid end to end, deterministic,
-    //! timeouts honoured, infeasible jobs named.
-    use super::*;
-    use tamp_core::task::{TaskError, TaskPlan, Transition};
-
-    fn bed() -> Testbed {
-        let root = crate::repo_root();
-        Testbed::load(
-            &root.join("assets/scenes/testbed.toml"),
-            &root.join("assets/models"),
-        )
-        .expect("the bundled test bed loads")
-    }
-
-    fn plan(
-        bed: &Testbed,
-        spec: &TaskSpec,
-        timeout: f64,
-        seed: u64,
-    ) -> Result<TaskPlan, TaskError> {
-        let geometry = bed.geometry(spec).expect("geometry");
-        let strip = bed.strip_planner();
-        let config = TaskPlannerConfig {
-            timeout: Duration::from_secs_f64(timeout),
-            ..Default::default()
-        };
-        let planner = TaskPlanner::new(
-            spec,
-            bed.arm_models(true),
-            &geometry,
-            &strip,
-            &TrapezoidTimer,
-            config,
-        );
-        let [mut w, mut g] = motion_planners(bed).expect("planners");
-        let mut rng = Pcg64Mcg::seed_from_u64(seed);
-        let result = planner.plan(&mut [&mut w, &mut g], &mut rng);
-        if let Ok(p) = &result {
-            assert_eq!(
-                planner.validate_plan(p),
-                Ok(()),
-                "every segment re-validates"
-            );
-        }
-        result
-    }
-
-    #[test]
-    fn plans_with_three_obstacles_are_valid_end_to_end_and_deterministic() {
-        let bed = bed();
-        let mut srng = Pcg64Mcg::seed_from_u64(11);
-        let obstacles =
-            random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
-        let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
-        let p = plan(&bed, &spec, 30.0, 5).expect("a plan");
-        let mut state = p.initial.clone();
-        for step in &p.steps {
-            match &step.transition {
-                Transition::Place { obstacle, .. } => assert_eq!(state.held(), Some(*obstacle)),
-                Transition::Grasp { obstacle, .. } => {
-                    assert_eq!(state.held(), None);
-                    assert!(matches!(
-                        state.obstacles[*obstacle],
-                        ObstacleState::Resting { .. }
-                    ));
-                }
-                _ => {}
-            }
-            for seg in &step.segments {
-                assert_eq!(seg.arm, step.transition.arm());
-                assert!(seg.times.windows(2).all(|w| w[1] >= w[0]));
-            }
-            state = step.state.clone();
-        }
-        assert!(state.is_goal(), "every strip wiped");
-        let again = plan(&bed, &spec, 30.0, 5).expect("a plan");
-        assert_eq!(p.steps, again.steps, "same seed, same plan");
-    }
-
-    #[test]
-    fn ten_obstacles_are_cleared_and_the_plan_ends_holding_nothing() {
-        let bed = bed();
-        // the first 10-obstacle scene of `bench-plan --obstacles 10`
-        let mut srng = Pcg64Mcg::seed_from_u64(10 << 32);
-        let obstacles =
-            random_obstacles(&bed.scene, &[("A", 7), ("B", 3)], &mut srng).expect("room");
-        let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
-        let p = plan(&bed, &spec, 30.0, 2).expect("a plan");
-        let last = p.steps.last().map_or(&p.initial, |s| &s.state);
-        assert!(last.wiped.iter().all(|w| *w), "every strip wiped");
-        assert_eq!(last.held(), None, "nothing held at the end");
-        assert!(
-            last.obstacles
-                .iter()
-                .all(|o| matches!(o, ObstacleState::Resting { .. }))
-        );
-        assert!(p.obstacle_moves() >= 1);
-        // guided by which obstacles block which strips, the search stays small
-        assert!(
-            p.stats.motion_plans < 1000,
-            "{} motion plans",
-            p.stats.motion_plans
-        );
-    }
-
-    #[test]
-    fn the_job_timeout_is_honoured() {
-        let bed = bed();
-        let mut srng = Pcg64Mcg::seed_from_u64(3);
-        let obstacles =
-            random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
-        let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
-        let t0 = std::time::Instant::now();
-        let r = plan(&bed, &spec, 0.02, 1);
-        let elapsed = t0.elapsed().as_secs_f64();
-        assert!(matches!(r, Err(TaskError::Timeout { .. })), "{r:?}");
-        // one motion plan may run past the deadline by its own (iteration-capped) length
-        assert!(elapsed < 0.02 + 0.3, "took {elapsed} s");
-    }
-
-    #[test]
-    fn the_failing_three_obstacle_scene_is_a_true_deadlock() {
-        // `bench-plan --trials 100 --obstacles 3`'s one failure (job 99): each obstacle
-        // alone has grasps, but with the other two in place the open fingers or the
-        // hand meet a neighbour in every one of them
-        let bed = bed();
-        let mut srng = Pcg64Mcg::seed_from_u64(99 ^ (3 << 32));
-        let obstacles =
-            random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
-        let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
-        let geometry = bed.geometry(&spec).expect("geometry");
-        let mut rng = Pcg64Mcg::seed_from_u64(1);
-        let c = census(&bed, &spec, &geometry, &mut rng);
-        assert_eq!(c.stuck, vec![0, 1, 2], "{:#?}", c.lines);
-        let state = TaskState::initial(&spec);
-        for i in 0..3 {
-            let mut alone = state.clone();
-            for (j, o) in alone.obstacles.iter_mut().enumerate() {
-                if j != i {
-                    *o = ObstacleState::Resting { pose: far_away() };
-                }
-            }
-            let n = grasp_funnel(&bed, &spec, &geometry, &alone, i, &mut rng);
-            assert!(n[5] > 0, "obstacle {i} alone: {n:?}");
-            let n = grasp_funnel(&bed, &spec, &geometry, &state, i, &mut rng);
-            assert!(n[1] > 0 && n[2] == 0, "obstacle {i} with the others: {n:?}");
-        }
-        // a solvable scene: every obstacle can be taken off in turn
-        let mut srng = Pcg64Mcg::seed_from_u64(3 << 32);
-        let obstacles =
-            random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
-        let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
-        let geometry = bed.geometry(&spec).expect("geometry");
-        let c = census(&bed, &spec, &geometry, &mut rng);
-        assert!(c.stuck.is_empty(), "{:#?}", c.lines);
-    }
-
-    #[test]
-    fn the_deadlocked_scene_is_solved_with_a_push_and_executed() {
-        use crate::eval_wipe::exec::{ExecConfig, Executor, Faults};
-        // `bench-plan --trials 100 --obstacles 3`'s job 99 (see the test above): no
-        // pick-and-place plan exists; a push frees it
-        let bed = bed();
-        let scene_seed = 99 ^ (3u64 << 32);
-        let mut srng = Pcg64Mcg::seed_from_u64(scene_seed);
-        let obstacles =
-            random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
-        let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
-        let strip = bed.strip_planner();
-        // planned as eval-wipe plans: obstacles 5 mm larger in the plane, 10 mm taller
-        let geometry = bed
-            .geometry_with_margins(&spec, Vector3::new(0.005, 0.005, 0.01))
-            .expect("geometry");
-        let run = |push: bool, timeout: f64| {
-            let config = TaskPlannerConfig {
-                timeout: Duration::from_secs_f64(timeout),
-                push,
-                ..Default::default()
-            };
-            let planner = TaskPlanner::new(
-                &spec,
-                bed.arm_models(true),
-                &geometry,
-                &strip,
-                &TrapezoidTimer,
-                config,
-            );
-            let [mut w, mut g] = motion_planners(&bed).expect("planners");
-            let mut rng = Pcg64Mcg::seed_from_u64(7);
-            let r = planner.plan(&mut [&mut w, &mut g], &mut rng);
-            if let Ok(p) = &r {
-                assert_eq!(
-                    planner.validate_plan(p),
-                    Ok(()),
-                    "every segment re-validates"
-                );
-            }
-            r
-        };
-        match run(false, 1.0) {
-            Err(TaskError::Timeout { cause, .. }) => assert!(
-                matches!(cause, tamp_core::task::FailureCause::GraspBlocked(_)),
-                "{cause}"
-            ),
-            other => panic!("expected a timeout without pushes, got {other:?}"),
-        }
-        let p = run(true, 20.0).expect("a plan with a push");
-        assert!(p.pushes() >= 1, "solved without a push");
-        let last = p.steps.last().map_or(&p.initial, |s| &s.state);
-        assert!(last.is_goal());
-        // executed in simulation: the pushed box slides with the hand, no collision,
-        // every box ends where the plan put it, every strip wiped
-        let cfg = ExecConfig {
-            force: 10.0,
-            wipe_speed: TaskPlannerConfig::default().wipe_speed,
-            speed_scale: 0.3,
-            record_hz: 5.0,
-            faults: Faults::default(),
-            seed: 1,
-        };
-        let r = Executor::new(&bed, &spec, &spec.obstacles, cfg)
-            .and_then(|e| e.run(&p, &|_, _| {}))
-            .expect("executes");
-        assert_eq!(r.collision_ticks, 0, "{:#?}", r.collisions);
-        assert_eq!(r.moves.len(), p.obstacle_moves() + p.pushes());
-        for m in &r.moves {
-            let off = (m.to[0] - m.planned[0]).hypot(m.to[1] - m.planned[1]);
-            assert!(
-                off < 0.005,
-                "obstacle {} ends {off} m from the plan",
-                m.obstacle
-            );
-        }
-        assert_eq!(r.strips.len(), spec.strips.len());
-    }
-
-    #[test]
-    fn the_tool_rule_keeps_the_fingers_out_of_the_surface() {
-        let bed = bed();
-        let mut srng = Pcg64Mcg::seed_from_u64(3);
-        let mut obstacles = random_obstacles(&bed.scene, &[("A", 1)], &mut srng).expect("room");
-        obstacles[0].initial = tamp_core::Pose::translation(0.0, 0.0, 0.035);
-        let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
-        let geometry = bed.geometry(&spec).expect("geometry");
-        let state = TaskState::initial(&spec);
-        let size = spec.obstacles[0].size;
-        let tool_of = |normal_axis: usize, closing_axis: usize, tilt: f64| {
-            let mode = grasp_modes(&size, &spec.grasp)
-                .into_iter()
-                .map(|(m, _)| m)
-                .find(|m| {
-                    m.normal_axis == normal_axis && m.positive && m.closing_axis == closing_axis
-                })
-                .expect("mode");
-            let params = GraspParams {
-                mode,
-                tilt,
-                slide: 0.0,
-            };
-            spec.obstacles[0].initial * grasp_pose(&size, &params, &spec.grasp)
-        };
-        // from the top, closing along x: clear
-        assert!(geometry.grasp_clear(&state, 0, &tool_of(2, 0, 0.0)));
-        // from the side, closing up and down: a finger under the cube, in the surface
-        assert!(!geometry.grasp_clear(&state, 0, &tool_of(0, 2, 0.0)));
-        // from the side, closing across and tilted 45 deg from above: clear
-        let above = tool_of(0, 1, std::f64::consts::FRAC_PI_4);
-        let below = tool_of(0, 1, -std::f64::consts::FRAC_PI_4);
-        let (hi, lo) = if (above.rotation * Vector3::z()).z < (below.rotation * Vector3::z()).z {
-            (above, below)
-        } else {
-            (below, above)
-        };
-        assert!(geometry.grasp_clear(&state, 0, &hi), "approach from above");
-        // the same tilt from below puts the hand into the surface
-        assert!(!geometry.grasp_clear(&state, 0, &lo), "approach from below");
-    }
-
-    #[test]
-    fn an_obstacle_too_wide_to_grasp_is_named() {
-        let bed = bed();
-        let mut srng = Pcg64Mcg::seed_from_u64(3);
-        let mut obstacles = random_obstacles(&bed.scene, &[("A", 1)], &mut srng).expect("room");
-        // every face 9 x 9 cm: wider than the open gripper
-        obstacles[0].size = nalgebra::Vector3::new(0.09, 0.09, 0.09);
-        obstacles[0].initial.translation.vector = nalgebra::Vector3::new(0.0, 0.0, 0.055);
-        obstacles[0].name = "wide".into();
-        let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
-        match plan(&bed, &spec, 5.0, 1) {
-            Err(TaskError::Ungraspable { obstacle, .. }) => assert_eq!(obstacle, "wide"),
-            other => panic!("expected Ungraspable, got {other:?}"),
-        }
-    }
-}

@@ -4,13 +4,30 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
+/// `println!` that ends printing, not the run, when stdout is closed (`| head`): the
+/// results are files, written whatever becomes of the console.
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `print!` likewise.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
 mod acm;
 mod bench_collision;
 mod bench_mbm;
 mod bench_plan;
 mod eval_wipe;
 mod kin;
-mod testbed;
+mod progress;
 mod train_svm;
 mod wipe_strip;
 
@@ -42,8 +59,8 @@ enum Command {
     EvalWipe(eval_wipe::Args),
 }
 
-/// The repository root (the parent of this crate's folder).
-pub use xtask::repo_root;
+/// The repository root, where `assets/` lies.
+pub use testbed::repo_root;
 
 fn main() -> Result<()> {
     let cli = Cli::parse();

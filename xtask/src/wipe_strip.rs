@@ -12,12 +12,12 @@ use indicatif::{ProgressBar, ProgressStyle};
 use kin_urdf::{IkConfig, IkSolver, RobotModel};
 use motion_rrt::timing::{cruise, min_jerk};
 use nalgebra::{Matrix3, Point2, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
-use nric_control::{Mode, NricConfig, NricController};
+use nric_control::{ForceGains, Mode, NricConfig, NricController};
 use rand::SeedableRng;
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
-use tamp_core::scene::{RobotRole, Scene};
+use tamp_planner::scene::{RobotRole, Scene};
 use tamp_core::{Controller, ForceTask, InverseKinematics, Kinematics, Plant, Pose, Reference};
 use wipe_sim::{
     ArmPlant, FtSensor, JointFriction, MassScaled, PadContact, PlantConfig, PowderMap, Preston,
@@ -36,9 +36,10 @@ pub struct Args {
     /// Wiping speed along the strip (m/s).
     #[arg(long, default_value_t = 0.1)]
     speed: f64,
-    /// Sponge stiffness of the plant (N/m); the controller is designed for 5 kN/m.
-    #[arg(long, default_value_t = 5000.0)]
-    stiffness: f64,
+    /// Sponge stiffness of the plant (N/m; default the scene's wiper stiffness, which
+    /// the controller is designed for).
+    #[arg(long)]
+    stiffness: Option<f64>,
     /// Plant masses and inertias (armature included) are (1 + this) x the controller's.
     #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
     mass_error: f64,
@@ -79,8 +80,6 @@ pub struct Args {
 }
 
 const DT: f64 = 1e-3;
-const K_DESIGN: f64 = 5000.0;
-const PAD_HALF: [f64; 2] = [0.07, 0.025]; // the 140 x 50 mm sponge (indy7.urdf)
 
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 enum Phase {
@@ -220,7 +219,11 @@ impl Planner<'_> {
 
 /// Runs `wipe-strip`.
 pub fn run(args: Args) -> Result<()> {
-    if !(args.force > 0.0 && args.speed > 0.0 && args.stiffness > 0.0 && args.mass_error > -0.9) {
+    if !(args.force > 0.0
+        && args.speed > 0.0
+        && args.stiffness.is_none_or(|k| k > 0.0)
+        && args.mass_error > -0.9)
+    {
         bail!("--force, --speed, --stiffness must be positive and --mass-error > -0.9");
     }
     let root = crate::repo_root();
@@ -233,6 +236,12 @@ pub fn run(args: Args) -> Result<()> {
     let spec = scene
         .robot_with_role(RobotRole::Wiper)
         .context("the scene has no wiper robot")?;
+    let tool = spec
+        .wiper
+        .as_ref()
+        .with_context(|| format!("{}: the wiper needs a `wiper` table in the scene", spec.name))?;
+    let k_design = tool.stiffness;
+    let pad_half = tool.pad_size.map(|s| s / 2.0);
     let assets = scene.assets_dir().unwrap_or_else(|| root.join("assets"));
     let urdf = spec.urdf_path(&assets);
     let loaded = RobotModel::load(&urdf).with_context(|| format!("loading {}", urdf.display()))?;
@@ -258,7 +267,7 @@ pub fn run(args: Args) -> Result<()> {
     let end = inv * strip.end;
     let dir = (end - start).normalize();
     let surface_z = start.z;
-    let z_c = surface_z - args.force / K_DESIGN; // compressed pad height
+    let z_c = surface_z - args.force / k_design; // compressed pad height
     let z_up = surface_z + 0.05;
     // pad +z into the surface, pad y (its 50 mm side) along the strip
     let zp = -normal;
@@ -356,8 +365,8 @@ pub fn run(args: Args) -> Result<()> {
     pcfg.friction = JointFriction::typical(dof);
     pcfg.tau_max.clone_from(&efforts);
     pcfg.dynamics_every = args.dynamics_every;
-    let mut pad = PadContact::grid(pad_link, PAD_HALF[0], PAD_HALF[1], 5, 3);
-    pad.stiffness = args.stiffness;
+    let mut pad = PadContact::grid(pad_link, pad_half[0], pad_half[1], 5, 3);
+    pad.stiffness = args.stiffness.unwrap_or(k_design);
     let surface = Surface {
         origin: Point3::new(start.x, start.y, surface_z),
         normal,
@@ -371,8 +380,8 @@ pub fn run(args: Args) -> Result<()> {
     )?;
     let preston = Preston::calibrated(
         args.force,
-        4.0 * PAD_HALF[0] * PAD_HALF[1],
-        2.0 * PAD_HALF[1],
+        4.0 * pad_half[0] * pad_half[1],
+        2.0 * pad_half[1],
         0.97,
     );
     let mid = nalgebra::center(&start, &end);
@@ -391,6 +400,7 @@ pub fn run(args: Args) -> Result<()> {
         .position(|p| *p == Phase::Wipe)
         .map_or(q0.clone(), |k| plan.q[k].clone());
     let mut ccfg = NricConfig::for_model(&model, &q_wipe0, pad_link)?;
+    ccfg.force = ForceGains::triple_pole(30.0, k_design);
     if args.icc_margin > 0.0 {
         let mut m = nalgebra::DMatrix::zeros(dof, dof);
         tamp_core::Dynamics::mass_matrix(&model, &q_wipe0, &mut m)?;
@@ -530,15 +540,15 @@ pub fn run(args: Args) -> Result<()> {
         "strip": {"index": args.strip, "start_world": [strip.start.x, strip.start.y, strip.start.z],
                   "end_world": [strip.end.x, strip.end.y, strip.end.z], "width": strip.width, "length": len},
         "config": {
-            "force_n": args.force, "speed_m_s": args.speed, "sponge_n_m": args.stiffness,
-            "controller_designed_for_n_m": K_DESIGN, "plant_mass_scale": 1.0 + args.mass_error,
+            "force_n": args.force, "speed_m_s": args.speed, "sponge_n_m": args.stiffness.unwrap_or(k_design),
+            "controller_designed_for_n_m": k_design, "plant_mass_scale": 1.0 + args.mass_error,
             "ft_noise_n": args.ft_noise, "icc_margin": args.icc_margin, "joint_w": args.joint_w, "feedforward": args.feedforward, "icc_k": icc_k, "dynamics_every_substeps": args.dynamics_every, "seed": args.seed, "control_hz": 1.0 / DT, "plant_hz": 5000.0,
             "joint_path": "IK (kin_urdf::IkSolver) at every tick along the strip at the compressed height, not motion-rrt",
             "compressed_height_m": z_c, "robot": spec.name, "tool_link": spec.tool_link,
         },
         "phases": phases,
     });
-    println!("{}", serde_json::to_string_pretty(&out)?);
+    outln!("{}", serde_json::to_string_pretty(&out)?);
     if let Some(path) = &args.json {
         std::fs::write(path, serde_json::to_string_pretty(&out)?)
             .with_context(|| format!("writing {}", path.display()))?;

@@ -8,7 +8,6 @@ pub mod collider;
 pub mod error;
 pub mod robot;
 pub mod rules;
-pub mod testbed;
 pub mod world;
 
 pub use batch::BatchChecker;
@@ -19,7 +18,7 @@ pub use clearance::{Clearance, ClearanceChecker};
 pub use collider::{COLLISION_TOLERANCE, Collider, FAST_PATH_EPSILON};
 pub use error::{Error, Result};
 pub use robot::{RobotCollider, RobotPart};
-pub use rules::{SWEPT_HEIGHT, SweptBox, TaskRules, ToolModel};
+pub use rules::{SweptBox, TaskRules, ToolModel};
 pub use world::{
     Attachment, ClosestPoints, CollisionWorld, Contact, ObjectFilter, ObjectId, ObjectKind, RobotId,
 };

@@ -6,8 +6,8 @@
 //!   obstacles.
 //! - [`TaskRules::tool_ok`]: a tool (the gripper at a grasp pose, the wiper at a strip's
 //!   start) placed at a pose does not intersect the obstacles (the grasped one excepted).
-//! - [`TaskRules::strip_clear`]: the swept box, a strip's footprint extruded
-//!   [`SWEPT_HEIGHT`] above the surface, meets no obstacle.
+//! - [`TaskRules::strip_clear`]: the swept box, a strip's footprint extruded a height
+//!   above the surface (the paper's 5 cm), meets no obstacle.
 //!
 //! "Obstacles" are the world's movable objects not carried by a robot.
 
@@ -15,13 +15,9 @@ use crate::collider::Collider;
 use crate::robot::RobotCollider;
 use crate::world::{CollisionWorld, ObjectFilter, ObjectId};
 use crate::{Error, Result};
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use std::sync::Arc;
-use tamp_core::scene::{Scene, Strip};
 use tamp_core::{Pose, Shape};
-
-/// Height of the swept box above a strip (m): the paper's 5 cm.
-pub const SWEPT_HEIGHT: f64 = 0.05;
 
 /// The primitives rigidly attached to a robot's tool link, in the tool frame.
 #[derive(Debug, Clone)]
@@ -71,16 +67,18 @@ pub struct SweptBox {
 }
 
 impl SweptBox {
-    /// The box of `strip` extruded `height` above the surface.
-    pub fn new(strip: &Strip, height: f64) -> Result<Self> {
+    /// The box over the strip from `start` to `end` (its centre line on the surface)
+    /// `width` wide, extruded `height` above the surface.
+    pub fn new(start: &Point3<f64>, end: &Point3<f64>, width: f64, height: f64) -> Result<Self> {
+        let d = end - start;
         let shape = Shape::Box {
-            half_extents: Vector3::new(strip.length() / 2.0, strip.width / 2.0, height / 2.0),
+            half_extents: Vector3::new(d.norm() / 2.0, width / 2.0, height / 2.0),
         };
         let collider = Collider::new("swept box", &shape)?;
-        let c = strip.center();
+        let c = nalgebra::center(start, end);
         let pose = Isometry3::from_parts(
             Translation3::new(c.x, c.y, c.z + height / 2.0),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), strip.yaw()),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), d.y.atan2(d.x)),
         );
         crate::collider::check_pose("swept box", &pose)?;
         Ok(Self { collider, pose })
@@ -106,8 +104,8 @@ pub struct TaskRules {
 
 impl TaskRules {
     /// Rules for a rectangular surface, axis-aligned, centred at `center` with half
-    /// sides `half`, top face at height `top`, with the swept boxes of `strips`.
-    pub fn new(center: [f64; 2], half: [f64; 2], top: f64, strips: &[Strip]) -> Result<Self> {
+    /// sides `half`, top face at height `top`, with the strips' swept boxes.
+    pub fn new(center: [f64; 2], half: [f64; 2], top: f64, strips: Vec<SweptBox>) -> Result<Self> {
         if !(half[0] > 0.0
             && half[1] > 0.0
             && top.is_finite()
@@ -118,27 +116,12 @@ impl TaskRules {
                 reason: "half sides must be positive, centre and height finite".into(),
             });
         }
-        let strips = strips
-            .iter()
-            .map(|s| SweptBox::new(s, SWEPT_HEIGHT))
-            .collect::<Result<_>>()?;
         Ok(Self {
             center,
             half,
             top,
             strips,
         })
-    }
-
-    /// Rules for the scene's surface and strips.
-    pub fn from_scene(scene: &Scene) -> Result<Self> {
-        let s = &scene.surface;
-        Self::new(
-            [s.center[0], s.center[1]],
-            [s.size[0] / 2.0, s.size[1] / 2.0],
-            scene.surface_height(),
-            &scene.strips(),
-        )
     }
 
     /// Height of the surface.

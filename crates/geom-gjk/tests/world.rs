@@ -3,10 +3,11 @@
 
 mod common;
 
-use geom_gjk::{ClosestPoints, CollisionWorld, Error, ObjectFilter, TaskRules, ToolModel};
+use geom_gjk::{
+    ClosestPoints, CollisionWorld, Error, ObjectFilter, SweptBox, TaskRules, ToolModel,
+};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use proptest::prelude::*;
-use tamp_core::scene::Strip;
 use tamp_core::{Pose, Shape};
 
 fn shape_strategy() -> impl Strategy<Value = Shape> {
@@ -437,17 +438,20 @@ fn degenerate_input_is_a_typed_error() {
     ));
 }
 
-fn strip() -> Strip {
-    Strip {
-        start: Point3::new(0.0, -0.25, 0.01),
-        end: Point3::new(0.0, 0.25, 0.01),
-        width: 0.1,
-    }
+/// A 10 cm wide strip along y, its swept box 5 cm high.
+fn strip() -> SweptBox {
+    SweptBox::new(
+        &Point3::new(0.0, -0.25, 0.01),
+        &Point3::new(0.0, 0.25, 0.01),
+        0.1,
+        0.05,
+    )
+    .expect("swept box")
 }
 
 #[test]
 fn task_rules_decide_place_tool_and_swept_box() {
-    let rules = TaskRules::new([0.0, 0.0], [0.3, 0.45], 0.01, &[strip()]).expect("rules");
+    let rules = TaskRules::new([0.0, 0.0], [0.3, 0.45], 0.01, vec![strip()]).expect("rules");
     let mut w = CollisionWorld::new();
     let cube = Shape::Box {
         half_extents: Vector3::new(0.025, 0.025, 0.025),

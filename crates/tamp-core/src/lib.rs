@@ -8,8 +8,7 @@ pub mod geometry;
 pub mod linalg;
 pub mod model;
 pub mod planning;
-pub mod scene;
-pub mod task;
+#[cfg(feature = "testing")]
 pub mod testing;
 pub mod types;
 

@@ -4,14 +4,16 @@
 //! bed), executes it in wipe-sim ([`exec`]) and measures the powder left once the
 //! obstacles are lifted off.
 
-pub mod exec;
-mod plots;
-mod record;
 
-use crate::bench_plan::motion_planners;
-use crate::testbed::Testbed;
+mod plots;
+
+
+use testbed::bed::motion_planners;
+use testbed::bed::Testbed;
 use anyhow::{Context, Result, bail};
-use exec::{ExecConfig, ExecResult, Executor, Faults};
+use testbed::exec::{self, ExecResult, Faults};
+use testbed::trial::{Phase, Status, Summary, TrialConfig, TrialReport, run_trial};
+use testbed::record;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
@@ -19,7 +21,7 @@ use serde_json::{Value, json};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use tamp_core::MotionPlanner;
-use tamp_core::task::{
+use tamp_planner::{
     RuleSwitches, TaskPlan, TaskPlanner, TaskPlannerConfig, TaskSpec, TrapezoidTimer,
     random_obstacles,
 };
@@ -108,8 +110,11 @@ pub fn run(mut args: Args) -> Result<()> {
     if args.trials == 0 {
         bail!("--trials must be at least 1");
     }
-    if !(args.plan_timeout > 0.0 && args.plan_timeout.is_finite()) {
-        bail!("--plan-timeout must be a positive number of seconds");
+    if !(args.plan_timeout > 0.0 && args.plan_timeout <= 86_400.0) {
+        bail!(
+            "--plan-timeout must be in (0, 86400] s, got {}",
+            args.plan_timeout
+        );
     }
     if !(args.force > 0.0 && args.force.is_finite()) {
         bail!("--force must be a positive number of newtons");
@@ -165,11 +170,21 @@ pub fn run(mut args: Args) -> Result<()> {
         ft_bias: args.ft_bias,
         mass_error: args.mass_error,
     };
-    let counts = {
-        let c = &bed.scene.obstacles.count;
-        let mut v: Vec<(&str, u32)> = c.iter().map(|(k, n)| (k.as_str(), *n)).collect();
-        v.sort();
-        v
+    let counts: Vec<(String, u32)> = bed
+        .scene
+        .obstacles
+        .count
+        .iter()
+        .map(|(k, n)| (k.clone(), *n))
+        .collect();
+    let cfg = TrialConfig {
+        counts,
+        plan_timeout: args.plan_timeout,
+        margins,
+        force: args.force,
+        speed_scale: args.speed_scale,
+        record_hz: 50.0,
+        faults,
     };
     let bars = MultiProgress::new();
     let style =
@@ -181,119 +196,70 @@ pub fn run(mut args: Args) -> Result<()> {
     let phase_bar =
         bars.add(ProgressBar::new(1).with_style(style("  {msg:20} {bar:30} {pos}/{len}")));
     let strip = bed.strip_planner();
-    let mut trials = Vec::new();
+    let mut trials: Vec<TrialReport> = Vec::new();
     let mut results: Vec<Option<ExecResult>> = Vec::new();
     for trial in 0..args.trials {
         trials_bar.set_message(format!("trial {trial}"));
-        let trial_seed = args.seed.wrapping_mul(1000).wrapping_add(trial as u64);
-        let mut rng = Pcg64Mcg::seed_from_u64(trial_seed);
-        let sampled = random_obstacles(&bed.scene, &counts, &mut rng)
-            .context("placing the obstacles at random")?;
-        let truth = exec::on_true_surface(&sampled, &faults);
-        let seen = exec::perceived(&sampled, &faults, &mut rng);
-        let spec = TaskSpec::from_scene(&bed.scene, seen)?;
-        phase_bar.set_message("planning");
-        phase_bar.set_length(1);
-        phase_bar.set_position(0);
-        // plan with the margins; where that finds nothing in half the time, without
-        let t_plan = Instant::now();
-        let mut plan: std::result::Result<TaskPlan, String> = Err(String::new());
-        let mut used = margins;
-        let attempts: &[nalgebra::Vector3<f64>] = if margins == nalgebra::Vector3::zeros() {
-            &[margins]
-        } else {
-            &[margins, nalgebra::Vector3::zeros()]
-        };
-        for (k, m) in attempts.iter().enumerate() {
-            let left = args.plan_timeout - t_plan.elapsed().as_secs_f64();
-            let budget = if k + 1 < attempts.len() {
-                left / 2.0
-            } else {
-                left
-            };
-            used = *m;
-            plan = plan_job(&bed, &spec, &strip, *m, budget, &mut rng);
-            if plan.is_ok() {
-                break;
+        let on_phase = |p: Phase| match p {
+            Phase::Planning => {
+                phase_bar.set_message("planning");
+                phase_bar.set_length(1);
+                phase_bar.set_position(0);
             }
-        }
-        let wipe_speed = TaskPlannerConfig::default().wipe_speed;
-        let plan_s = t_plan.elapsed().as_secs_f64();
-        let plan = match plan {
-            Ok(p) => p,
-            Err(e) => {
-                say(&bars, format!("trial {trial}: no plan: {e}"))?;
-                trials.push(json!({"trial": trial, "seed": trial_seed, "status": "no plan", "error": e, "plan_s": plan_s}));
-                results.push(None);
-                trials_bar.inc(1);
-                continue;
-            }
-        };
-        if used != margins {
-            say(
-                &bars,
-                format!("trial {trial}: planned without the margins (none found with them)"),
-            )?;
-        }
-        let cfg = ExecConfig {
-            force: args.force,
-            wipe_speed,
-            speed_scale: args.speed_scale,
-            record_hz: 50.0,
-            faults,
-            seed: trial_seed,
-        };
-        let t_exec = Instant::now();
-        phase_bar.set_message("executing");
-        let on_step = |i: usize, n: usize| {
-            phase_bar.set_length(n as u64);
-            phase_bar.set_position(i as u64);
-        };
-        let res = Executor::new(&bed, &spec, &truth, cfg).and_then(|e| e.run(&plan, &on_step));
-        let exec_wall = t_exec.elapsed().as_secs_f64();
-        match res {
-            Ok(r) => {
-                let mut v = trial_json(trial, trial_seed, &plan, plan_s, exec_wall, &r);
-                v["plan_margins_m"] = json!([used.x, used.y, used.z]);
-                say(
+            Phase::PlannedWithoutMargins => {
+                let _ = say(
                     &bars,
-                    format!(
-                        "trial {trial}: coverage {:.2} %, removal {:.2} %, {} strips, {} moves, {} collision ticks, plan {:.2} s, sim {:.1} s in {:.1} s",
-                        v["coverage_pct"].as_f64().unwrap_or(0.0),
-                        v["removal_pct"].as_f64().unwrap_or(0.0),
-                        r.strips.len(),
-                        r.moves.len(),
-                        r.collision_ticks,
-                        plan_s,
-                        r.sim_s,
-                        exec_wall
-                    ),
-                )?;
-                trials.push(v);
-                results.push(Some(r));
+                    format!("trial {trial}: planned without the margins (none found with them)"),
+                );
             }
-            Err(e) => {
-                say(&bars, format!("trial {trial}: execution failed: {e:#}"))?;
-                // EVAL_WIPE_DEBUG=1 (with RUST_BACKTRACE=1): where in the executor it failed
-                if std::env::var_os("EVAL_WIPE_DEBUG").is_some() {
-                    eprintln!("{e:?}");
-                }
-                trials.push(json!({"trial": trial, "seed": trial_seed, "status": "execution failed", "error": format!("{e:#}"), "plan_s": plan_s}));
-                results.push(None);
+            Phase::Executing { step, of } => {
+                phase_bar.set_message("executing");
+                phase_bar.set_length(of as u64);
+                phase_bar.set_position(step as u64);
             }
+        };
+        let (report, result) = run_trial(&bed, &strip, &cfg, args.seed, trial, &on_phase)?;
+        match (&report.executed, &result) {
+            (Some(e), Some(r)) => say(
+                &bars,
+                format!(
+                    "trial {trial}: coverage {:.2} %, removal {:.2} %, {} strips, {} moves, {} collision ticks, plan {:.2} s, sim {:.1} s in {:.1} s",
+                    e.coverage_pct,
+                    e.removal_pct,
+                    r.strips.len(),
+                    r.moves.len(),
+                    r.collision_ticks,
+                    report.plan_s,
+                    r.sim_s,
+                    e.exec_wall_s
+                ),
+            )?,
+            _ => say(
+                &bars,
+                format!(
+                    "trial {trial}: {}: {}",
+                    match report.status {
+                        Status::NoPlan => "no plan",
+                        _ => "execution failed",
+                    },
+                    report.error.as_deref().unwrap_or("")
+                ),
+            )?,
         }
+        trials.push(report);
+        results.push(result);
         trials_bar.inc(1);
     }
     trials_bar.finish_and_clear();
-    let summary = summarize(&trials, &results, wall.elapsed().as_secs_f64());
+    let summary = Summary::of(&trials, wall.elapsed().as_secs_f64());
     print_table(&trials, &summary);
-    let failed = trials.iter().filter(|t| t["status"] != "ok").count();
+    let failed = trials.iter().filter(|t| t.status != Status::Ok).count();
     let doc = json!({
         "complete": failed == 0,
         "config": {
             "scene": scene.display().to_string(), "trials": args.trials, "seed": args.seed,
             "force_n": args.force, "speed_scale": args.speed_scale, "plan_timeout_s": args.plan_timeout,
-            "faults": faults, "plan_margins_m": [margins.x, margins.y, margins.z], "sponge_n_m": exec::K_SPONGE, "control_hz": 1.0 / exec::DT,
+            "faults": faults, "plan_margins_m": [margins.x, margins.y, margins.z], "sponge_n_m": bed.wiper_tool().stiffness, "control_hz": 1.0 / exec::DT,
         },
         "trials": trials,
         "summary": summary,
@@ -343,19 +309,19 @@ pub fn run(mut args: Args) -> Result<()> {
         let p = out_dir.join("run.mcap");
         phase_bar.set_message("recording");
         let n = record::write(&p, &bed, &results, faults.table_dz)?;
-        println!("recorded {n} messages");
+        outln!("recorded {n} messages");
         written.push(p);
     }
     phase_bar.finish_and_clear();
     for p in &written {
-        println!("wrote {}", p.display());
+        outln!("wrote {}", p.display());
     }
     let path = out_dir.join("results.json");
     let tmp = out_dir.join("results.json.partial");
     std::fs::write(&tmp, serde_json::to_string_pretty(&doc)?)
         .with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, &path).with_context(|| format!("writing {}", path.display()))?;
-    println!("wrote {}", path.display());
+    outln!("wrote {}", path.display());
     if failed > 0 {
         bail!(
             "{failed} of {} trials did not complete (see {})",
@@ -366,156 +332,19 @@ pub fn run(mut args: Args) -> Result<()> {
     Ok(())
 }
 
-/// Plans one job with the obstacles grown by `margins` within `timeout` seconds, the
-/// plan re-validated end to end.
-fn plan_job(
-    bed: &Testbed,
-    spec: &TaskSpec,
-    strip: &crate::testbed::StripAdapter,
-    margins: nalgebra::Vector3<f64>,
-    timeout: f64,
-    rng: &mut Pcg64Mcg,
-) -> std::result::Result<TaskPlan, String> {
-    let geometry = bed
-        .geometry_with_margins(spec, margins)
-        .map_err(|e| format!("{e:#}"))?;
-    let config = TaskPlannerConfig {
-        timeout: Duration::from_secs_f64(timeout.max(0.1)),
-        rules: RuleSwitches::ALL,
-        ..Default::default()
-    };
-    let planner = TaskPlanner::new(
-        spec,
-        bed.arm_models(true),
-        &geometry,
-        strip,
-        &TrapezoidTimer,
-        config,
-    );
-    let [mut w, mut g] = motion_planners(bed).map_err(|e| format!("{e:#}"))?;
-    let mut motions: [&mut dyn MotionPlanner; 2] = [&mut w, &mut g];
-    planner
-        .plan(&mut motions, rng)
-        .map_err(|e| e.to_string())
-        .and_then(|p| {
-            planner
-                .validate_plan(&p)
-                .map(|()| p)
-                .map_err(|(i, j)| format!("segment {j} of step {i} fails re-validation"))
-        })
-}
-
 /// A line above the progress bars, or on stderr when they are hidden (no terminal).
 fn say(bars: &MultiProgress, line: String) -> Result<()> {
     if bars.is_hidden() {
-        eprintln!("{line}");
+        eoutln!("{line}");
     } else {
         bars.println(line)?;
     }
     Ok(())
 }
 
-fn trial_json(
-    trial: usize,
-    seed: u64,
-    plan: &TaskPlan,
-    plan_s: f64,
-    exec_wall_s: f64,
-    r: &ExecResult,
-) -> Value {
-    let after = &r.powder_after;
-    let post: Vec<_> = r.strips.iter().filter(|s| s.samples > 0).collect();
-    let n: usize = post.iter().map(|s| s.samples).sum();
-    let se: f64 = post
-        .iter()
-        .map(|s| s.force_rms_error_n.powi(2) * s.samples as f64)
-        .sum();
-    json!({
-        "trial": trial,
-        "seed": seed,
-        "status": "ok",
-        "coverage_pct": after.coverage_pct(),
-        "removal_pct": after.removal_pct(),
-        "plan_s": plan_s,
-        "plan_steps": plan.steps.len(),
-        "motion_plans": plan.stats.motion_plans,
-        "exec_sim_s": r.sim_s,
-        "exec_wall_s": exec_wall_s,
-        "strips": r.strips.len(),
-        "obstacle_moves": r.moves.len(),
-        "collisions": r.collision_ticks,
-        "collision_details": r.collisions,
-        "force_min_n": post.iter().map(|s| s.force_min_n).fold(f64::INFINITY, f64::min),
-        "force_max_n": post.iter().map(|s| s.force_max_n).fold(f64::NEG_INFINITY, f64::max),
-        "force_min_contact_n": r.strips.iter().map(|s| s.force_min_contact_n).fold(f64::INFINITY, f64::min),
-        "force_rms_error_n": if n > 0 { (se / n as f64).sqrt() } else { f64::NAN },
-        "tracking_max_rad": r.tracking_max_rad,
-        "idle_drift_max_rad": r.idle_drift_max_rad,
-        "strip_details": r.strips,
-        "moves": r.moves,
-    })
-}
-
-fn stats(v: &[f64]) -> (f64, f64, f64) {
-    if v.is_empty() {
-        return (f64::NAN, f64::NAN, f64::NAN);
-    }
-    let min = v.iter().copied().fold(f64::INFINITY, f64::min);
-    let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    (min, v.iter().sum::<f64>() / v.len() as f64, max)
-}
-
-fn summarize(trials: &[Value], results: &[Option<ExecResult>], wall_s: f64) -> Value {
-    // a trial that failed scores 0 % (it cleaned nothing)
-    let get = |k: &str| -> Vec<f64> {
-        trials
-            .iter()
-            .map(|t| t[k].as_f64().unwrap_or(0.0))
-            .collect()
-    };
-    let (cmin, cmean, cmax) = stats(&get("coverage_pct"));
-    let (rmin, rmean, rmax) = stats(&get("removal_pct"));
-    let ok: Vec<&Value> = trials.iter().filter(|t| t["status"] == "ok").collect();
-    let fmin = ok
-        .iter()
-        .filter_map(|t| t["force_min_n"].as_f64())
-        .fold(f64::INFINITY, f64::min);
-    let fmax = ok
-        .iter()
-        .filter_map(|t| t["force_max_n"].as_f64())
-        .fold(f64::NEG_INFINITY, f64::max);
-    let fcontact = ok
-        .iter()
-        .filter_map(|t| t["force_min_contact_n"].as_f64())
-        .fold(f64::INFINITY, f64::min);
-    let (mut se, mut n) = (0.0, 0usize);
-    for r in results.iter().flatten() {
-        for s in &r.strips {
-            se += s.force_rms_error_n.powi(2) * s.samples as f64;
-            n += s.samples;
-        }
-    }
-    let collisions: u64 = ok.iter().filter_map(|t| t["collisions"].as_u64()).sum();
-    let plan: Vec<f64> = trials.iter().filter_map(|t| t["plan_s"].as_f64()).collect();
-    json!({
-        "trials": trials.len(),
-        "trials_ok": ok.len(),
-        "coverage_pct_min": cmin, "coverage_pct_mean": cmean, "coverage_pct_max": cmax,
-        "removal_pct_min": rmin, "removal_pct_mean": rmean, "removal_pct_max": rmax,
-        "force_min_n": fmin,
-        "force_max_n": fmax,
-        "force_min_contact_n": fcontact,
-        "force_rms_error_n": if n > 0 { (se / n as f64).sqrt() } else { f64::NAN },
-        "collisions": collisions,
-        "plan_s_mean": stats(&plan).1,
-        "wall_s": wall_s,
-    })
-}
-
-fn print_table(trials: &[Value], s: &Value) {
-    let f = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
-    println!();
-    println!(
+fn print_table(trials: &[TrialReport], s: &Summary) {
+    outln!();
+    outln!(
         "{:>5} {:>9} {:>9} {:>7} {:>7} {:>6} {:>5} {:>7} {:>7} {:>7} {:>5}",
         "trial",
         "coverage",
@@ -530,64 +359,51 @@ fn print_table(trials: &[Value], s: &Value) {
         "coll"
     );
     for t in trials {
-        if t["status"] != "ok" {
-            println!(
-                "{:>5} {}",
-                t["trial"].as_u64().unwrap_or(0),
-                t["status"].as_str().unwrap_or("?")
-            );
+        let Some(e) = &t.executed else {
+            let status = match t.status {
+                Status::NoPlan => "no plan",
+                _ => "execution failed",
+            };
+            outln!("{:>5} {status}", t.trial);
             continue;
-        }
-        println!(
+        };
+        outln!(
             "{:>5} {:>8.2}% {:>8.2}% {:>7.2} {:>7.1} {:>6} {:>5} {:>7.2} {:>7.2} {:>7.3} {:>5}",
-            t["trial"].as_u64().unwrap_or(0),
-            f(&t["coverage_pct"]),
-            f(&t["removal_pct"]),
-            f(&t["plan_s"]),
-            f(&t["exec_sim_s"]),
-            t["strips"].as_u64().unwrap_or(0),
-            t["obstacle_moves"].as_u64().unwrap_or(0),
-            f(&t["force_min_n"]),
-            f(&t["force_max_n"]),
-            f(&t["force_rms_error_n"]),
-            t["collisions"].as_u64().unwrap_or(0)
+            t.trial,
+            e.coverage_pct,
+            e.removal_pct,
+            t.plan_s,
+            e.exec_sim_s,
+            e.strips,
+            e.obstacle_moves,
+            e.force_min_n,
+            e.force_max_n,
+            e.force_rms_error_n,
+            e.collisions
         );
     }
-    println!();
-    println!(
+    outln!();
+    outln!(
         "Table 3 (paper, camera-measured powder removal over 10 trials: 91.5 / 97.4 / 100 % min / mean / max)"
     );
-    println!("{:>22} {:>8} {:>8} {:>8}", "", "min", "mean", "max");
-    println!(
+    outln!("{:>22} {:>8} {:>8} {:>8}", "", "min", "mean", "max");
+    outln!(
         "{:>22} {:>7.2}% {:>7.2}% {:>7.2}%",
-        "coverage",
-        f(&s["coverage_pct_min"]),
-        f(&s["coverage_pct_mean"]),
-        f(&s["coverage_pct_max"])
+        "coverage", s.coverage_pct_min, s.coverage_pct_mean, s.coverage_pct_max
     );
-    println!(
+    outln!(
         "{:>22} {:>7.2}% {:>7.2}% {:>7.2}%",
-        "removal (Preston)",
-        f(&s["removal_pct_min"]),
-        f(&s["removal_pct_mean"]),
-        f(&s["removal_pct_max"])
+        "removal (Preston)", s.removal_pct_min, s.removal_pct_mean, s.removal_pct_max
     );
-    if s["trials_ok"].as_u64().unwrap_or(0) > 0 {
-        println!(
+    if s.trials_ok > 0 {
+        outln!(
             "force after the ramp: {:.2} .. {:.2} N (RMS error {:.3} N); lowest in contact {:.2} N",
-            f(&s["force_min_n"]),
-            f(&s["force_max_n"]),
-            f(&s["force_rms_error_n"]),
-            f(&s["force_min_contact_n"]),
+            s.force_min_n, s.force_max_n, s.force_rms_error_n, s.force_min_contact_n,
         );
     }
-    println!(
+    outln!(
         "collisions {}; planning {:.2} s mean; wall {:.1} s; {} of {} trials complete",
-        s["collisions"],
-        f(&s["plan_s_mean"]),
-        f(&s["wall_s"]),
-        s["trials_ok"],
-        s["trials"]
+        s.collisions, s.plan_s_mean, s.wall_s, s.trials_ok, s.trials
     );
 }
 
@@ -779,35 +595,5 @@ mod tests {
         assert!(run(args(&["--speed-scale", "1.5"], &dir)).is_err());
         assert!(run(args(&["--table-error-mm", "50"], &dir)).is_err());
         assert!(!dir.join("results.json").exists());
-    }
-
-    #[test]
-    fn perception_error_stays_within_its_bounds_and_the_truth_follows_the_surface() {
-        let root = crate::repo_root();
-        let scene =
-            tamp_core::scene::Scene::from_file(root.join("assets/scenes/testbed.toml")).unwrap();
-        let mut rng = Pcg64Mcg::seed_from_u64(5);
-        let sampled = random_obstacles(&scene, &[("A", 2), ("B", 1)], &mut rng).unwrap();
-        let faults = Faults {
-            pose_xy: 0.005,
-            pose_yaw: 3f64.to_radians(),
-            table_dz: 0.01,
-            ..Faults::default()
-        };
-        let truth = exec::on_true_surface(&sampled, &faults);
-        let seen = exec::perceived(&sampled, &faults, &mut rng);
-        let mut moved = 0.0;
-        for ((s, t), p) in sampled.iter().zip(&truth).zip(&seen) {
-            assert!((t.initial.translation.z - s.initial.translation.z - 0.01).abs() < 1e-12);
-            let d = p.initial.translation.vector - s.initial.translation.vector;
-            assert!(
-                d.x.abs() <= 0.005 && d.y.abs() <= 0.005 && d.z == 0.0,
-                "{d}"
-            );
-            let a = (p.initial.rotation * s.initial.rotation.inverse()).angle();
-            assert!(a <= 3f64.to_radians() + 1e-12, "{a}");
-            moved += d.norm();
-        }
-        assert!(moved > 0.0);
     }
 }

@@ -2,8 +2,8 @@
 //! Fig. 7) and, per trial, the powder map before and after with the obstacles' moves
 //! (paper Fig. 8).
 
-use super::exec::{ExecResult, StripLog};
-use crate::testbed::Testbed;
+use testbed::exec::{ExecResult, StripLog};
+use testbed::bed::Testbed;
 use anyhow::{Result, anyhow};
 use nalgebra::{Point2, Vector2};
 use plotters::prelude::*;
