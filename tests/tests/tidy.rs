@@ -51,9 +51,12 @@ fn allowed_internal(krate: &str) -> Option<BTreeSet<&'static str>> {
     })
 }
 
+/// A package's dependencies as (name, kind: `None` normal, `dev`, `build`).
+type Deps = Vec<(String, Option<String>)>;
+
 /// Every package of the tree: the workspace's, and those outside it (the OMPL
-/// comparison's staticlib), each as (name, manifest path, dependencies as (name, kind)).
-fn all_packages() -> Vec<(String, PathBuf, Vec<(String, Option<String>)>)> {
+/// comparison's staticlib), each as (name, manifest path, dependencies).
+fn all_packages() -> Vec<(String, PathBuf, Deps)> {
     let meta = metadata();
     let mut out: Vec<_> = meta["packages"]
         .as_array()
@@ -141,7 +144,10 @@ fn library_crates_depend_on_the_vocabulary_and_only_the_test_bed_wires_them() {
             if !members.contains(dep.as_str()) {
                 continue;
             }
-            assert_ne!(dep, "xtask", "{name} links xtask: no crate may (it is the command line)");
+            assert_ne!(
+                dep, "xtask",
+                "{name} links xtask: no crate may (it is the command line)"
+            );
             if dep == "tamp-planner" {
                 assert!(
                     ["tamp-planner", "testbed"].contains(&name.as_str()),
@@ -153,7 +159,8 @@ fn library_crates_depend_on_the_vocabulary_and_only_the_test_bed_wires_them() {
             }
             if let Some(allowed) = &allowed {
                 assert!(
-                    allowed.contains(dep.as_str()) || (name == "tamp-planner" && dep == "tamp-core"),
+                    allowed.contains(dep.as_str())
+                        || (name == "tamp-planner" && dep == "tamp-core"),
                     "{name} depends on sibling {dep}: library crates may depend on tamp-core only \
                      (svm-train may also depend on feasibility-svm); wire implementations in the \
                      testbed crate"
@@ -184,10 +191,7 @@ fn no_source_file_is_over_1000_lines() {
             (n > 1000).then(|| format!("{} ({n} lines)", f.display()))
         })
         .collect();
-    assert!(
-        long.is_empty(),
-        "split these along their seams: {long:?}"
-    );
+    assert!(long.is_empty(), "split these along their seams: {long:?}");
 }
 
 #[test]

@@ -25,7 +25,12 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
-    let report = acm::compute(&args.urdf, args.samples, args.seed, &Bar::new("{prefix} {bar:40} {pos}/{len} ({eta})"))?;
+    let report = acm::compute(
+        &args.urdf,
+        args.samples,
+        args.seed,
+        &Bar::new("{prefix} {bar:40} {pos}/{len} ({eta})"),
+    )?;
     let text = acm::render(&report, &args.urdf);
     match &args.out {
         Some(p) => {
@@ -34,7 +39,7 @@ pub fn run(args: Args) -> Result<()> {
             for r in report.pairs.values() {
                 *counts.entry(r.as_str()).or_insert(0usize) += 1;
             }
-            eoutln!(
+            eprintln!(
                 "{}: {} allowed pairs {:?}, {} checked; written to {}",
                 report.robot,
                 report.pairs.len(),
@@ -47,4 +52,3 @@ pub fn run(args: Args) -> Result<()> {
     }
     Ok(())
 }
-

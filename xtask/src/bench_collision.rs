@@ -18,8 +18,7 @@
 //!   random obstacle layouts and the 3 strips.
 
 use anyhow::{Context, Result};
-use testbed::SceneWorld;
-use geom_gjk::{ArmChecker, CheckerOptions, RobotCollider, TaskRules, ToolModel};
+use geom_gjk::{ArmChecker, CheckerOptions, RobotCollider, ToolModel};
 use indicatif::ProgressBar;
 use kin_urdf::RobotModel;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -31,8 +30,9 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 use tamp_core::planning::{BoxSampler, uniform01};
-use tamp_planner::scene::Scene;
 use tamp_core::{Pose, StateSampler};
+use tamp_planner::scene::Scene;
+use testbed::SceneWorld;
 
 /// Arguments of `cargo xtask bench-collision`.
 #[derive(clap::Args)]
@@ -319,7 +319,7 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(p) = &args.json {
         std::fs::write(p, serde_json::to_string_pretty(&v)?)
             .with_context(|| format!("writing `{}`", p.display()))?;
-        eoutln!("written {}", p.display());
+        eprintln!("written {}", p.display());
     }
     Ok(())
 }

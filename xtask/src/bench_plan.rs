@@ -3,25 +3,20 @@
 //! random scenes (the same scenes with and without prediction) and the planning time,
 //! success rate, motion plans tried and rule prunes are reported.
 
-use testbed::Testbed;
-use testbed::bed::{mix, motion_planners};
-use testbed::census::census;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
-use motion_rrt::{RrtConnect, RrtConnectConfig};
-use nalgebra::{Translation3, Vector3};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Duration;
-use tamp_core::planning::BoxSampler;
-use tamp_planner::grasp::{GraspParams, grasp_modes, grasp_pose};
+use tamp_core::MotionPlanner;
 use tamp_planner::{
-    ArmId, ObstacleState, RuleSwitches, TaskGeometry, TaskPlanner, TaskPlannerConfig, TaskSpec,
-    TaskState, TrapezoidTimer, random_obstacles,
+    RuleSwitches, TaskPlanner, TaskPlannerConfig, TaskSpec, TrapezoidTimer, random_obstacles,
 };
-use tamp_core::{FeasibilityPredictor, InverseKinematics, Kinematics, MotionPlanner};
+use testbed::Testbed;
+use testbed::bed::{mix, motion_planners};
+use testbed::census::census;
 
 /// The longest job timeout taken (s): a day.
 const MAX_TIMEOUT_S: f64 = 86_400.0;
@@ -106,7 +101,10 @@ pub fn run(args: Args) -> Result<()> {
         bail!("--trials must be at least 1");
     }
     if !(args.timeout > 0.0 && args.timeout <= MAX_TIMEOUT_S) {
-        bail!("--timeout must be in (0, {MAX_TIMEOUT_S}] s, got {}", args.timeout);
+        bail!(
+            "--timeout must be in (0, {MAX_TIMEOUT_S}] s, got {}",
+            args.timeout
+        );
     }
     let mut settings = Vec::new();
     for p in &args.prediction {
@@ -117,7 +115,7 @@ pub fn run(args: Args) -> Result<()> {
         }
     }
     if settings.contains(&true) && bed.arms.iter().any(|a| a.predictor.is_none()) {
-        eoutln!(
+        eprintln!(
             "note: no reachability model in {} for some arm: its robot-scope rule is off",
             models.display()
         );
@@ -277,7 +275,7 @@ pub fn run(args: Args) -> Result<()> {
 /// Prints above the progress bar, or plainly when the bar is hidden (no terminal).
 fn say(bar: &ProgressBar, msg: String) {
     if bar.is_hidden() {
-        eoutln!("{msg}");
+        eprintln!("{msg}");
     } else {
         bar.println(msg);
     }
@@ -322,4 +320,3 @@ fn print_table(rows: &[Row]) {
         );
     }
 }
-

@@ -23,7 +23,8 @@ impl Bar {
 
 impl testbed::Progress for Bar {
     fn start(&self, what: &str, total: u64) {
-        self.0.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        self.0
+            .set_draw_target(indicatif::ProgressDrawTarget::stderr());
         self.0.reset();
         self.0.set_length(total);
         self.0.set_prefix(what.to_string());

@@ -41,7 +41,6 @@ fn print_table(rows: &[TableRow]) {
     }
 }
 
-
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
     let rows = reach::run(&args, &crate::repo_root(), &Bar::labelling())?;

@@ -17,11 +17,11 @@ use rand::SeedableRng;
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
-use tamp_planner::scene::{RobotRole, Scene};
 use tamp_core::{Controller, ForceTask, InverseKinematics, Kinematics, Plant, Pose, Reference};
+use tamp_planner::scene::{RobotRole, Scene};
 use wipe_sim::{
-    ArmPlant, FtSensor, JointFriction, MassScaled, PadContact, PlantConfig, PowderMap, Preston,
-    Surface, Testbed,
+    ArmPlant, ArmRig, FtSensor, JointFriction, MassScaled, PadContact, PlantConfig, PowderMap,
+    Preston, Surface,
 };
 
 /// Options of `wipe-strip`.
@@ -236,10 +236,12 @@ pub fn run(args: Args) -> Result<()> {
     let spec = scene
         .robot_with_role(RobotRole::Wiper)
         .context("the scene has no wiper robot")?;
-    let tool = spec
-        .wiper
-        .as_ref()
-        .with_context(|| format!("{}: the wiper needs a `wiper` table in the scene", spec.name))?;
+    let tool = spec.wiper.as_ref().with_context(|| {
+        format!(
+            "{}: the wiper needs a `wiper` table in the scene",
+            spec.name
+        )
+    })?;
     let k_design = tool.stiffness;
     let pad_half = tool.pad_size.map(|s| s / 2.0);
     let assets = scene.assets_dir().unwrap_or_else(|| root.join("assets"));
@@ -392,7 +394,7 @@ pub fn run(args: Args) -> Result<()> {
         0.002,
         preston,
     )?;
-    let mut bed = Testbed::new(plant, FtSensor::new(args.ft_noise, args.seed), Some(map));
+    let mut bed = ArmRig::new(plant, FtSensor::new(args.ft_noise, args.seed), Some(map));
     // gains at the start of the wipe
     let q_wipe0 = plan
         .phase

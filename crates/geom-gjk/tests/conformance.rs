@@ -69,10 +69,14 @@ fn every_checker_conforms_to_the_validator_suite() {
     let exact = ArmChecker::new(&w, id, CheckerOptions::default()).expect("exact");
     // segments certified at the resolution: padded by half of it
     let res = CheckerOptions::default().resolution;
-    let padded = ArmChecker::new(&w, id, CheckerOptions::default().with_padding(res / 2.0))
-        .expect("padded");
+    let padded =
+        ArmChecker::new(&w, id, CheckerOptions::default().with_padding(res / 2.0)).expect("padded");
     conforms(&padded, &exact, "ArmChecker (padded)");
-    conforms(&ClearanceChecker::from_checker(&exact), &exact, "ClearanceChecker");
+    conforms(
+        &ClearanceChecker::from_checker(&exact),
+        &exact,
+        "ClearanceChecker",
+    );
     conforms(
         &BatchChecker::from_checker(&exact).expect("tree"),
         &exact,

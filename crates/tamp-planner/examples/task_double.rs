@@ -10,11 +10,11 @@
 
 use rand::SeedableRng;
 use tamp_core::Kinematics;
-use tamp_planner::{
-    ArmId, ArmModels, SegmentKind, TaskPlanner, TaskPlannerConfig, Transition, TrapezoidTimer,
-};
 use tamp_planner::task_double::{
     DoubleStripPlanner, DoubleWorld, FreeFlyer, StraightLinePlanner, double_spec,
+};
+use tamp_planner::{
+    ArmId, ArmModels, SegmentKind, TaskPlanner, TaskPlannerConfig, Transition, TrapezoidTimer,
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -1,12 +1,12 @@
 //! Building a [`TaskSpec`] from a test-bed [`Scene`], with obstacles placed at random on
 //! the target region (the paper's trials).
 
-use crate::spec::{ArmSpec, ObstacleSpec, SurfaceSpec, TaskSpec};
-use tamp_core::Pose;
-use tamp_core::planning::uniform01;
 use crate::scene::{RobotRole, Scene};
+use crate::spec::{ArmSpec, ObstacleSpec, SurfaceSpec, TaskSpec};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector2, Vector3};
 use rand::Rng;
+use tamp_core::Pose;
+use tamp_core::planning::uniform01;
 
 /// Why a task could not be built from a scene.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -160,7 +160,7 @@ mod tests {
     use rand::SeedableRng;
 
     fn scene() -> Scene {
-        let text = include_str!("../../../../assets/scenes/testbed.toml");
+        let text = include_str!("../../../assets/scenes/testbed.toml");
         Scene::from_toml_str(text).expect("the bundled test bed parses")
     }
 

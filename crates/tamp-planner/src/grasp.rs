@@ -12,8 +12,8 @@
 //! Tool frame convention (the Panda's TCP): +z is the approach direction (out of the
 //! hand, into the object), +y is the finger-closing axis.
 
-use tamp_core::Pose;
 use nalgebra::{Matrix3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
+use tamp_core::Pose;
 
 /// The numbers that define grasp regions.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -4,9 +4,9 @@
 
 use crate::spec::ArmId;
 use crate::state::TaskState;
+use rand::Rng;
 use tamp_core::planning::{MotionValidator, PlanError, Termination};
 use tamp_core::{JointLimits, Pose};
-use rand::Rng;
 
 /// Collision queries of the task planner, for a given task state (obstacles where the
 /// state puts them, the other arm at its configuration, a held obstacle attached to

@@ -55,11 +55,11 @@
 //! ```
 
 use crate::Strip;
-use tamp_core::Pose;
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use tamp_core::Pose;
 
 /// Why a scene file was rejected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -460,7 +460,10 @@ impl Scene {
             }
             if let Some(w) = &rb.wiper {
                 if w.pad_link.is_empty() {
-                    return Err(invalid(format!("robot[{i}].wiper.pad_link"), "must not be empty"));
+                    return Err(invalid(
+                        format!("robot[{i}].wiper.pad_link"),
+                        "must not be empty",
+                    ));
                 }
                 positive(&format!("robot[{i}].wiper.pad_size"), &w.pad_size)?;
                 positive(&format!("robot[{i}].wiper.stiffness"), &[w.stiffness])?;

@@ -1,8 +1,8 @@
 //! The task description: surface, strips, obstacles and the two arms.
 
 use crate::grasp::GraspRules;
-use tamp_core::{Error, Pose};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
+use tamp_core::{Error, Pose};
 
 /// Which arm: the wiper (Indy7) or the gripper (Panda).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

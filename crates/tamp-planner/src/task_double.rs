@@ -4,21 +4,21 @@
 //! Small enough to reason about, rich enough to exercise every branch of the task
 //! planner: blocked strips, arms in each other's way, places off the surface.
 
+use crate::{
+    ArmId, ArmModels, ArmSpec, ObstacleSpec, ObstacleState, Strip, StripPlanner, SurfaceSpec,
+    TaskGeometry, TaskSpec, TaskState,
+};
+use nalgebra::{Matrix6xX, Point3, Translation3, UnitQuaternion, Vector3};
+use rand::Rng;
+use std::time::Instant;
 use tamp_core::planning::{
     MotionCheck, MotionPlanner, MotionValidator, PlanError, PlanStats, Problem, Solution,
     StateValidator, Termination, uniform01,
-};
-use crate::{
-    ArmId, ArmModels, ArmSpec, ObstacleSpec, ObstacleState, StripPlanner, Strip, SurfaceSpec,
-    TaskGeometry, TaskSpec, TaskState,
 };
 use tamp_core::{
     IkError, IkSolution, InverseKinematics, JointLimits, Kinematics, Pose, Result,
     error::check_vector,
 };
-use nalgebra::{Matrix6xX, Point3, Translation3, UnitQuaternion, Vector3};
-use rand::Rng;
-use std::time::Instant;
 
 /// A free-flying tool: `q = [x, y, z, rx, ry, rz]`, the tool pose in the base frame
 /// being the translation times the rotation vector's exponential. Links: `base`, `tool`.

@@ -4,12 +4,12 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use std::time::{Duration, Instant};
 use tamp_core::Kinematics;
+use tamp_planner::task_double::{
+    DoubleStripPlanner, DoubleWorld, FreeFlyer, StraightLinePlanner, double_spec,
+};
 use tamp_planner::{
     ArmId, FailureCause, ObstacleState, RuleSwitches, TaskError, TaskGeometry, TaskPlan,
     TaskPlanner, TaskPlannerConfig, TaskSpec, Transition, TrapezoidTimer,
-};
-use tamp_planner::task_double::{
-    DoubleStripPlanner, DoubleWorld, FreeFlyer, StraightLinePlanner, double_spec,
 };
 
 fn plan(

@@ -3,16 +3,16 @@
 //! inputs. `cargo xtask bench-collision` gives the same figures as a table and JSON.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use testbed::SceneWorld;
-use geom_gjk::{ArmChecker, CheckerOptions, RobotCollider, TaskRules};
+use geom_gjk::{ArmChecker, CheckerOptions, RobotCollider};
 use kin_urdf::RobotModel;
 use rand_pcg::Pcg64;
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::sync::Arc;
 use tamp_core::rand::SeedableRng;
-use tamp_planner::scene::Scene;
 use tamp_core::{StateSampler, planning::BoxSampler};
+use tamp_planner::scene::Scene;
+use testbed::SceneWorld;
 
 fn bench(c: &mut Criterion) {
     let assets = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets");

@@ -7,7 +7,6 @@
 //! `cargo run -p motion-rrt --example indy7_wipe -- [SEED]`
 
 use geom_gjk::RobotCollider;
-use testbed::SceneWorld;
 use kin_urdf::{IkConfig, IkSolver, RobotModel};
 use motion_rrt::{
     RrtConnect, SimplifyConfig, StripConfig, StripPlanner, TimingConfig, ToolLineConstraint,
@@ -18,10 +17,11 @@ use rand::SeedableRng;
 use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use tamp_planner::scene::Scene;
 use tamp_core::{
     InverseKinematics, Kinematics, MotionPlanner, Pose, Problem, StateValidator, Termination,
 };
+use tamp_planner::scene::Scene;
+use testbed::SceneWorld;
 
 /// The pad's height above the whiteboard along the planned path (force control makes
 /// the contact in the simulator).

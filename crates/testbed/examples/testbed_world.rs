@@ -1,21 +1,21 @@
-//! geom-gjk on its own (kin-urdf only supplies the robot models): the collision world
+//! The test bed's collision world over geom-gjk: the collision world
 //! of `assets/scenes/testbed.toml` with both arms at home and three seeded obstacles;
 //! the fast configuration check of each arm against the exact (parry) check on random
 //! configurations, the first colliding pair of one, a joint-space motion check, and
 //! the task rules (place, swept box over each strip).
 //!
-//! `cargo run -p geom-gjk --example testbed_world -- [SEED]`
+//! `cargo run -p testbed --example testbed_world -- [SEED]`
 
-use testbed::SceneWorld;
-use geom_gjk::{ArmChecker, CheckerOptions, CollisionPair, PartSource, RobotCollider, TaskRules};
+use geom_gjk::{ArmChecker, CheckerOptions, CollisionPair, PartSource, RobotCollider};
 use kin_urdf::RobotModel;
 use rand::SeedableRng;
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 use tamp_core::planning::BoxSampler;
-use tamp_planner::scene::Scene;
 use tamp_core::{MotionValidator, Pose, StateSampler, StateValidator};
+use tamp_planner::scene::Scene;
+use testbed::SceneWorld;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seed: u64 = std::env::args().nth(1).map_or(Ok(0), |s| s.parse())?;
@@ -125,7 +125,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
 /// Names the two sides of a colliding pair.
 fn describe(
-    bed: &Testbed,
+    bed: &SceneWorld,
     checker: &ArmChecker,
     pair: &CollisionPair,
 ) -> Result<String, geom_gjk::Error> {

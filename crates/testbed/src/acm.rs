@@ -71,11 +71,16 @@ pub struct AcmReport {
 }
 
 /// Samples the URDF's configurations and classifies every link pair.
-pub fn compute(urdf: &Path, samples: usize, seed: u64, progress: &dyn Progress) -> Result<AcmReport> {
+pub fn compute(
+    urdf: &Path,
+    samples: usize,
+    seed: u64,
+    progress: &dyn Progress,
+) -> Result<AcmReport> {
     if samples == 0 {
         bail!("samples must be at least 1");
     }
-    let model = RobotModel::from_urdf_file(&urdf)
+    let model = RobotModel::from_urdf_file(urdf)
         .with_context(|| format!("loading `{}`", urdf.display()))?;
     let robot_name = model.name().to_owned();
     let dir = urdf.parent().map(PathBuf::from).unwrap_or_default();
@@ -184,8 +189,8 @@ pub fn compute(urdf: &Path, samples: usize, seed: u64, progress: &dyn Progress) 
         robot: robot_name,
         pairs,
         checked,
-        samples: samples,
-        seed: seed,
+        samples,
+        seed,
     })
 }
 

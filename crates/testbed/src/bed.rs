@@ -11,29 +11,22 @@
 //!   pad may touch it while wiping (its contact face has no collision margin); every
 //!   other part of the wiper arm keeps its 5 mm margin less this allowance.
 
+use crate::geometry::{StripAdapter, TestbedGeometry};
 use anyhow::{Context, Result, anyhow, bail};
 use feasibility_svm::ReachPredictor;
-use geom_gjk::{
-    ArmChecker, CheckerOptions, CollisionWorld, ObjectFilter, ObjectId, RobotCollider, RobotId,
-    SweptBox, TaskRules, ToolModel,
-};
+use geom_gjk::{RobotCollider, TaskRules, ToolModel};
 use kin_urdf::{IkConfig, IkSolver, RobotModel};
-use motion_rrt::{StripConfig, StripPlanner as LinePlanner, ToolLineConstraint};
+use motion_rrt::StripConfig;
+use motion_rrt::{RrtConnect, RrtConnectConfig};
 use nalgebra::Vector3;
 use std::path::Path;
 use std::sync::Arc;
-use tamp_core::planning::{MotionCheck, MotionValidator, PlanError, StateValidator, Termination};
-use tamp_core::rand::Rng;
-use tamp_planner::scene::{RobotRole, Scene, WiperTool};
-use tamp_planner::{
-    ArmId, ArmModels, ObstacleState, StripPlanner, TaskGeometry, TaskSpec, TaskState,
-};
-use motion_rrt::{RrtConnect, RrtConnectConfig};
 use std::time::Duration;
 use tamp_core::planning::BoxSampler;
 use tamp_core::{FeasibilityPredictor, Kinematics, MotionPlanner, Pose, Shape};
+use tamp_planner::scene::{RobotRole, Scene, WiperTool};
+use tamp_planner::{ArmId, ArmModels, TaskSpec};
 use tamp_planner::{RuleSwitches, TaskPlan, TaskPlanner, TaskPlannerConfig, TrapezoidTimer};
-use crate::geometry::{StripAdapter, TestbedGeometry};
 
 /// How much smaller than the truth obstacles are modelled on every side (m).
 pub const OBSTACLE_SHRINK: f64 = 0.001;
@@ -173,7 +166,11 @@ fn load_arm(scene: &Scene, assets: &Path, role: RobotRole, models_dir: &Path) ->
     )?;
     let known = |link: &str, key: &str| -> Result<()> {
         if model.link_index(link).is_none() {
-            bail!("{}: `{key}` names `{link}`, which is not a link of {}", spec.name, urdf.display());
+            bail!(
+                "{}: `{key}` names `{link}`, which is not a link of {}",
+                spec.name,
+                urdf.display()
+            );
         }
         Ok(())
     };
@@ -260,7 +257,7 @@ impl Testbed {
         timeout: f64,
         rng: &mut impl tamp_core::rand::Rng,
     ) -> std::result::Result<TaskPlan, String> {
-    let bed = self;
+        let bed = self;
         let geometry = bed
             .geometry_with_margins(spec, margins)
             .map_err(|e| format!("{e:#}"))?;

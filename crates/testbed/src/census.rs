@@ -4,7 +4,7 @@
 
 use crate::{Testbed, TestbedGeometry};
 use nalgebra::{Translation3, Vector3};
-use tamp_core::{FeasibilityPredictor, InverseKinematics, Kinematics};
+use tamp_core::{FeasibilityPredictor, InverseKinematics};
 use tamp_planner::grasp::{GraspParams, grasp_modes, grasp_pose};
 use tamp_planner::{ArmId, ObstacleState, TaskGeometry, TaskSpec, TaskState};
 
@@ -177,4 +177,3 @@ pub fn census(
     ));
     Census { lines, stuck }
 }
-

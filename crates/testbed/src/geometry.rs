@@ -3,24 +3,19 @@
 //! behind [`StripPlanner`] (motion-rrt's constrained planner).
 
 use super::bed::*;
-use anyhow::{Context, Result, anyhow, bail};
-use feasibility_svm::ReachPredictor;
+use anyhow::{Context, Result};
 use geom_gjk::{
     ArmChecker, CheckerOptions, CollisionWorld, ObjectFilter, ObjectId, RobotCollider, RobotId,
-    SweptBox, TaskRules, ToolModel,
+    SweptBox, TaskRules,
 };
-use kin_urdf::{IkConfig, IkSolver, RobotModel};
+use kin_urdf::RobotModel;
 use motion_rrt::{StripConfig, StripPlanner as LinePlanner, ToolLineConstraint};
 use nalgebra::Vector3;
-use std::path::Path;
 use std::sync::Arc;
 use tamp_core::planning::{MotionCheck, MotionValidator, PlanError, StateValidator, Termination};
 use tamp_core::rand::Rng;
-use tamp_planner::scene::{RobotRole, Scene, WiperTool};
-use tamp_planner::{
-    ArmId, ArmModels, ObstacleState, StripPlanner, TaskGeometry, TaskSpec, TaskState,
-};
-use tamp_core::{FeasibilityPredictor, Kinematics, Pose, Shape};
+use tamp_core::{Pose, Shape};
+use tamp_planner::{ArmId, ObstacleState, StripPlanner, TaskGeometry, TaskSpec, TaskState};
 
 /// The collision world of one job: the table, the surface, both arms and the job's
 /// obstacles, as seen by each arm.
@@ -157,7 +152,10 @@ impl Testbed {
             });
             let names = g.link_names.clone();
             for s in &mut g.shapes {
-                if names.get(s.link).is_some_and(|n| a.pad_link.as_deref() == Some(n)) {
+                if names
+                    .get(s.link)
+                    .is_some_and(|n| a.pad_link.as_deref() == Some(n))
+                {
                     continue;
                 }
                 let less = |x: &mut f64| *x = (*x - MODEL_MARGIN).max(1e-4);
@@ -235,7 +233,7 @@ impl Testbed {
 }
 
 impl<'a> TestbedGeometry<'a> {
-    fn new(bed: &'a Testbed, spec: &TaskSpec, margins: Vector3<f64>) -> Result<Self> {
+    pub(crate) fn new(bed: &'a Testbed, spec: &TaskSpec, margins: Vector3<f64>) -> Result<Self> {
         let scene = &bed.scene;
         let margins = Inflate {
             shrink: OBSTACLE_SHRINK,
@@ -543,10 +541,10 @@ impl TaskGeometry for TestbedGeometry<'_> {
 /// The wiper's constrained strip motion through motion-rrt's strip planner: the tool
 /// on the strip's line with its axis along the surface normal.
 pub struct StripAdapter {
-    model: Arc<RobotModel>,
-    tool_link: usize,
-    base: Pose,
-    config: StripConfig,
+    pub(crate) model: Arc<RobotModel>,
+    pub(crate) tool_link: usize,
+    pub(crate) base: Pose,
+    pub(crate) config: StripConfig,
 }
 
 impl StripPlanner for StripAdapter {

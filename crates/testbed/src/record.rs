@@ -4,14 +4,14 @@
 //! on `/tf`, the obstacles on `/obstacles`, the contact force on `/force` (plot
 //! `/force.normal` against `/force.reference`) and the powder map on `/powder`.
 
-use crate::exec::ExecResult;
 use crate::bed::Testbed;
+use crate::exec::ExecResult;
 use anyhow::{Context, Result};
 use mcap_scene::{Entity, GridMsg, Primitive, Recorder, Transform, robot_entities};
 use nalgebra::{Translation3, UnitQuaternion, Vector2, Vector3};
 use std::path::Path;
-use tamp_planner::ArmId;
 use tamp_core::{Kinematics, Pose, Shape};
+use tamp_planner::ArmId;
 
 /// Pause between two trials on the recording's time line (s).
 const GAP: f64 = 1.0;

@@ -45,14 +45,8 @@ fn cube(bed: &Testbed, name: &str, x: f64, y: f64) -> ObstacleSpec {
 
 fn plan(bed: &Testbed, spec: &TaskSpec) -> TaskPlan {
     let mut rng = Pcg64Mcg::seed_from_u64(3);
-    bed.plan_job(
-        spec,
-        &bed.strip_planner(),
-        Vector3::zeros(),
-        20.0,
-        &mut rng,
-    )
-    .expect("a plan")
+    bed.plan_job(spec, &bed.strip_planner(), Vector3::zeros(), 20.0, &mut rng)
+        .expect("a plan")
 }
 
 fn execute(bed: &Testbed, spec: &TaskSpec, truth: &[ObstacleSpec], plan: &TaskPlan) -> ExecResult {
@@ -110,8 +104,8 @@ fn a_box_the_plan_did_not_know_of_is_a_named_collision() {
     let stranger = vec![cube(&bed, "stranger", strip0.x, strip0.y)];
     // the executor models the scene's obstacles only: hand it the stranger as one
     let spec_seen = TaskSpec::from_scene(&bed.scene, stranger.clone()).expect("spec");
-    let r = Executor::new(&bed, &spec_seen, &stranger, config())
-        .and_then(|e| e.run(&p, &|_, _| {}));
+    let r =
+        Executor::new(&bed, &spec_seen, &stranger, config()).and_then(|e| e.run(&p, &|_, _| {}));
     match r {
         Ok(r) => {
             assert!(r.collision_ticks > 0, "the wiper ran into the box unseen");
@@ -141,6 +135,6 @@ fn a_plan_for_another_job_is_refused() {
         .expect("a segment");
     seg.path[0].push(0.0);
     let r = Executor::new(&bed, &spec, &[], config()).and_then(|e| e.run(&p, &|_, _| {}));
-    let e = r.err().expect("refused");
+    let e = r.expect_err("refused");
     assert!(format!("{e:#}").contains("joints"), "{e:#}");
 }

@@ -16,7 +16,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use tamp_core::{Dynamics, ForceTask, InverseKinematics, Kinematics, Pose, Reference};
 use wipe_sim::{
-    ArmPlant, FtSensor, JointFriction, MassScaled, PadContact, PlantConfig, Surface, Testbed,
+    ArmPlant, ArmRig, FtSensor, JointFriction, MassScaled, PadContact, PlantConfig, Surface,
 };
 
 /// Counts the allocations of the current thread (tests run in parallel).
@@ -115,7 +115,7 @@ fn run(mass_scale: f64, stiffness: f64, noise: f64, count_allocs: bool) -> Run {
         &qs[0],
     )
     .unwrap();
-    let mut bed = SimBed::new(plant, FtSensor::new(noise, 5), None);
+    let mut bed = ArmRig::new(plant, FtSensor::new(noise, 5), None);
     let q_ref = &qs[qs.len() / 2];
     let mut ccfg = NricConfig::for_model(&model, q_ref, pad_link).unwrap();
     let mut m = DMatrix::zeros(6, 6);

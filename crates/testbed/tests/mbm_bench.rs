@@ -13,21 +13,23 @@ struct Cli {
     args: BenchOptions,
 }
 
-/// A MotionBenchMaker file of `../shared/bench/mbm` (beside the checkout).
-fn shared_scene(name: &str) -> PathBuf {
+/// A MotionBenchMaker file of `../shared/bench/mbm` (beside the checkout), or `None`
+/// (said on stderr) where the project's shared files are not there.
+fn shared_scene(name: &str) -> Option<PathBuf> {
     let p = testbed::repo_root().join("../shared/bench/mbm").join(name);
-    assert!(
-        p.exists(),
-        "{} is not here: this test needs ../shared beside the checkout",
-        p.display()
-    );
-    p
+    if p.exists() {
+        Some(p)
+    } else {
+        eprintln!("{} is not here: test skipped", p.display());
+        None
+    }
 }
 
 #[test]
-#[ignore = "needs ../shared beside the checkout"]
 fn every_checker_solves_and_passes_the_fine_check() {
-    let path = shared_scene("panda_table_pick.json");
+    let Some(path) = shared_scene("panda_table_pick.json") else {
+        return;
+    };
     let (robot, names) = panda(&testbed::repo_root()).expect("panda");
     for checker in ["batch", "clearance", "steps"] {
         let cli = Cli::try_parse_from([
@@ -59,7 +61,8 @@ fn bad_problem_files_are_errors() {
     )
     .expect("write");
     let cli = Cli::try_parse_from(["bench-mbm", bad.to_str().expect("path")]).expect("args");
-    let e = bench_file(&bad, &cli.args, &robot, &names, &NoProgress).expect_err("joint names differ");
+    let e =
+        bench_file(&bad, &cli.args, &robot, &names, &NoProgress).expect_err("joint names differ");
     assert!(e.to_string().contains("joints"), "{e}");
     std::fs::write(&bad, "not json").expect("write");
     assert!(bench_file(&bad, &cli.args, &robot, &names, &NoProgress).is_err());

@@ -1,12 +1,13 @@
 //! The task planner on the real test bed: plans valid end to end, deterministic,
 //! timeouts honoured, infeasible jobs named.
 
+use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use std::time::Duration;
-use tamp_core::{InverseKinematics, Kinematics, MotionPlanner};
+use tamp_planner::grasp::{GraspParams, grasp_modes, grasp_pose};
 use tamp_planner::{
-    ArmId, ObstacleState, TaskError, TaskPlan, TaskPlanner, TaskPlannerConfig, TaskSpec,
+    ObstacleState, TaskError, TaskGeometry, TaskPlan, TaskPlanner, TaskPlannerConfig, TaskSpec,
     TaskState, Transition, TrapezoidTimer, random_obstacles,
 };
 use testbed::Testbed;
@@ -22,12 +23,7 @@ fn bed() -> Testbed {
     .expect("the bundled test bed loads")
 }
 
-fn plan(
-    bed: &Testbed,
-    spec: &TaskSpec,
-    timeout: f64,
-    seed: u64,
-) -> Result<TaskPlan, TaskError> {
+fn plan(bed: &Testbed, spec: &TaskSpec, timeout: f64, seed: u64) -> Result<TaskPlan, TaskError> {
     let geometry = bed.geometry(spec).expect("geometry");
     let strip = bed.strip_planner();
     let config = TaskPlannerConfig {
@@ -59,8 +55,7 @@ fn plan(
 fn plans_with_three_obstacles_are_valid_end_to_end_and_deterministic() {
     let bed = bed();
     let mut srng = Pcg64Mcg::seed_from_u64(11);
-    let obstacles =
-        random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
+    let obstacles = random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
     let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
     let p = plan(&bed, &spec, 30.0, 5).expect("a plan");
     let mut state = p.initial.clone();
@@ -92,8 +87,7 @@ fn ten_obstacles_are_cleared_and_the_plan_ends_holding_nothing() {
     let bed = bed();
     // the first 10-obstacle scene of `bench-plan --obstacles 10`
     let mut srng = Pcg64Mcg::seed_from_u64(10 << 32);
-    let obstacles =
-        random_obstacles(&bed.scene, &[("A", 7), ("B", 3)], &mut srng).expect("room");
+    let obstacles = random_obstacles(&bed.scene, &[("A", 7), ("B", 3)], &mut srng).expect("room");
     let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
     let p = plan(&bed, &spec, 30.0, 2).expect("a plan");
     let last = p.steps.last().map_or(&p.initial, |s| &s.state);
@@ -117,8 +111,7 @@ fn ten_obstacles_are_cleared_and_the_plan_ends_holding_nothing() {
 fn the_job_timeout_is_honoured() {
     let bed = bed();
     let mut srng = Pcg64Mcg::seed_from_u64(3);
-    let obstacles =
-        random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
+    let obstacles = random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
     let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
     let t0 = std::time::Instant::now();
     let r = plan(&bed, &spec, 0.02, 1);
@@ -135,8 +128,7 @@ fn the_failing_three_obstacle_scene_is_a_true_deadlock() {
     // hand meet a neighbour in every one of them
     let bed = bed();
     let mut srng = Pcg64Mcg::seed_from_u64(99 ^ (3 << 32));
-    let obstacles =
-        random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
+    let obstacles = random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
     let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
     let geometry = bed.geometry(&spec).expect("geometry");
     let mut rng = Pcg64Mcg::seed_from_u64(1);
@@ -157,8 +149,7 @@ fn the_failing_three_obstacle_scene_is_a_true_deadlock() {
     }
     // a solvable scene: every obstacle can be taken off in turn
     let mut srng = Pcg64Mcg::seed_from_u64(3 << 32);
-    let obstacles =
-        random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
+    let obstacles = random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
     let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
     let geometry = bed.geometry(&spec).expect("geometry");
     let c = census(&bed, &spec, &geometry, &mut rng);
@@ -173,8 +164,7 @@ fn the_deadlocked_scene_is_solved_with_a_push_and_executed() {
     let bed = bed();
     let scene_seed = 99 ^ (3u64 << 32);
     let mut srng = Pcg64Mcg::seed_from_u64(scene_seed);
-    let obstacles =
-        random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
+    let obstacles = random_obstacles(&bed.scene, &[("A", 2), ("B", 1)], &mut srng).expect("room");
     let spec = TaskSpec::from_scene(&bed.scene, obstacles).expect("spec");
     let strip = bed.strip_planner();
     // planned as eval-wipe plans: obstacles 5 mm larger in the plane, 10 mm taller
@@ -258,9 +248,7 @@ fn the_tool_rule_keeps_the_fingers_out_of_the_surface() {
         let mode = grasp_modes(&size, &spec.grasp)
             .into_iter()
             .map(|(m, _)| m)
-            .find(|m| {
-                m.normal_axis == normal_axis && m.positive && m.closing_axis == closing_axis
-            })
+            .find(|m| m.normal_axis == normal_axis && m.positive && m.closing_axis == closing_axis)
             .expect("mode");
         let params = GraspParams {
             mode,

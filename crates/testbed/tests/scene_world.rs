@@ -3,15 +3,15 @@
 //! reports free where the exact model collides (1e4 seeded configurations of each
 //! arm), the task rules on the scene's strips.
 
-use testbed::SceneWorld;
-use geom_gjk::{ArmChecker, CheckerOptions, RobotCollider, TaskRules, ToolModel};
+use geom_gjk::{ArmChecker, CheckerOptions, RobotCollider, ToolModel};
 use kin_urdf::RobotModel;
 use rand_pcg::Pcg64;
 use std::path::PathBuf;
 use std::sync::Arc;
 use tamp_core::rand::SeedableRng;
-use tamp_planner::scene::Scene;
 use tamp_core::{StateSampler, StateValidator, planning::BoxSampler};
+use tamp_planner::scene::Scene;
+use testbed::SceneWorld;
 
 fn assets() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets")

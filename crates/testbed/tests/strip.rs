@@ -6,7 +6,6 @@
 //! planning time is printed (the target is 1 ms in an optimised build).
 
 use geom_gjk::RobotCollider;
-use testbed::SceneWorld;
 use kin_urdf::{IkConfig, IkSolver, RobotModel};
 use motion_rrt::{StripConfig, StripPlanner, ToolLineConstraint};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -16,10 +15,11 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tamp_core::planning::uniform01;
-use tamp_planner::scene::Scene;
 use tamp_core::{
     Constraint, InverseKinematics, Kinematics, MotionValidator, Pose, StateValidator, Termination,
 };
+use tamp_planner::scene::Scene;
+use testbed::SceneWorld;
 
 /// Height of the planned tool path above the whiteboard: the pad hovers 2 mm above it
 /// and force control makes the contact.

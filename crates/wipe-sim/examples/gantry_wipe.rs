@@ -12,8 +12,8 @@ use nric_control::{IccGains, NricConfig, NricController};
 use tamp_core::{ForceTask, Reference};
 use wipe_sim::testing::Gantry;
 use wipe_sim::{
-    ArmPlant, FtSensor, JointFriction, MassScaled, PadContact, PlantConfig, PowderMap, Preston,
-    Surface, Testbed,
+    ArmPlant, ArmRig, FtSensor, JointFriction, MassScaled, PadContact, PlantConfig, PowderMap,
+    Preston, Surface,
 };
 
 const DT: f64 = 1e-3;
@@ -42,7 +42,7 @@ fn wipe(stiffness: f64) -> Result<(), Box<dyn std::error::Error>> {
     // One pass at 10 N removes 97 % of the powder (Preston's law, calibrated).
     let preston = Preston::calibrated(F_REF, 0.14 * 0.05, 0.05, 0.97);
     let map = PowderMap::new(Point2::new(0.0, 0.0), [0.10, 0.20], 0.0, 0.002, preston)?;
-    let mut bed = Testbed::new(plant, FtSensor::new(0.05, 1), Some(map));
+    let mut bed = ArmRig::new(plant, FtSensor::new(0.05, 1), Some(map));
     let mut ccfg = NricConfig::for_model(&nominal, &q0, nominal.pad_link())?;
     // compensator gains by the inertia rule (see the nric-control README)
     ccfg.icc = IccGains::from_inertia(&[6.5, 3.5, 1.5], DT, 0.15);

@@ -7,8 +7,8 @@ mod mismatch;
 pub mod obstacles;
 pub mod plant;
 pub mod powder;
+pub mod rig;
 pub mod sensor;
-pub mod testbed;
 pub mod testing;
 
 pub use error::{Error, Result};
@@ -16,5 +16,5 @@ pub use mismatch::MassScaled;
 pub use obstacles::{Obstacle, ObstacleState, Obstacles};
 pub use plant::{ArmPlant, ContactState, JointFriction, PadContact, PlantConfig, Surface};
 pub use powder::{Footprint, PowderMap, Preston};
+pub use rig::{ArmRig, TickRecord};
 pub use sensor::FtSensor;
-pub use testbed::{Testbed, TickRecord};

@@ -8,8 +8,8 @@ use nric_control::{IccGains, Mode, NricConfig, NricController};
 use tamp_core::{ForceTask, Reference};
 use wipe_sim::testing::Gantry;
 use wipe_sim::{
-    ArmPlant, Error, FtSensor, JointFriction, MassScaled, PadContact, PlantConfig, PowderMap,
-    Preston, Surface, Testbed,
+    ArmPlant, ArmRig, Error, FtSensor, JointFriction, MassScaled, PadContact, PlantConfig,
+    PowderMap, Preston, Surface,
 };
 
 const DT: f64 = 1e-3;
@@ -41,7 +41,7 @@ fn a_pressed_mass_under_the_force_loop_settles_at_the_analytic_steady_state() {
     let plant = ArmPlant::new(real, cfg, Some(pad), Surface::horizontal(0.0), &q0).unwrap();
     let mut sensor = FtSensor::ideal();
     sensor.bias = Vector3::new(0.0, 0.0, bias);
-    let mut bed = Testbed::new(plant, sensor, None);
+    let mut bed = ArmRig::new(plant, sensor, None);
     let ccfg = NricConfig::for_model(&nominal, &q0, nominal.pad_link()).unwrap();
     let mut ctrl = NricController::new(nominal, ccfg).unwrap();
     let q_d = [-f_ref / k];
@@ -104,7 +104,7 @@ fn wipe(mass_scale: f64, k_env: f64, noise: f64, seed: u64) -> Result<WipeResult
     let plant = ArmPlant::new(real, cfg, Some(pad), Surface::horizontal(0.0), &q0)?;
     let pre = Preston::calibrated(f_ref, 0.14 * 0.05, 0.05, 0.97);
     let map = PowderMap::new(Point2::new(0.0, 0.0), [0.10, 0.20], 0.0, 0.002, pre)?;
-    let mut bed = Testbed::new(plant, FtSensor::new(noise, seed), Some(map));
+    let mut bed = ArmRig::new(plant, FtSensor::new(noise, seed), Some(map));
     let ccfg = NricConfig::for_model(&nominal, &q0, nominal.pad_link()).unwrap();
     let mut ccfg = ccfg;
     // the documented 6-DoF compensator ([60, 60, 40]) is soft on a 1.5 kg axis with no
@@ -243,7 +243,7 @@ fn an_unstable_compensator_stops_the_simulation_with_a_typed_error() {
         &q0,
     )
     .unwrap();
-    let mut bed = Testbed::new(plant, FtSensor::ideal(), None);
+    let mut bed = ArmRig::new(plant, FtSensor::ideal(), None);
     let mut ccfg = NricConfig::for_model(&nominal, &q0, nominal.pad_link()).unwrap();
     ccfg.icc.k = vec![1e5];
     let mut ctrl = NricController::new(nominal, ccfg).unwrap();
@@ -286,7 +286,7 @@ fn ramp_error(feed_forward: bool) -> f64 {
         &q0,
     )
     .unwrap();
-    let mut bed = Testbed::new(plant, FtSensor::ideal(), None);
+    let mut bed = ArmRig::new(plant, FtSensor::ideal(), None);
     let mut ccfg = NricConfig::for_model(&nominal, &q0, nominal.pad_link()).unwrap();
     ccfg.icc = IccGains::from_inertia(&[1.5], DT, 0.15);
     if !feed_forward {

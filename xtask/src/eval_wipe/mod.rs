@@ -4,27 +4,17 @@
 //! bed), executes it in wipe-sim ([`exec`]) and measures the powder left once the
 //! obstacles are lifted off.
 
-
 mod plots;
 
-
-use testbed::bed::motion_planners;
-use testbed::bed::Testbed;
 use anyhow::{Context, Result, bail};
-use testbed::exec::{self, ExecResult, Faults};
-use testbed::trial::{Phase, Status, Summary, TrialConfig, TrialReport, run_trial};
-use testbed::record;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
-use rand::SeedableRng;
-use rand_pcg::Pcg64Mcg;
-use serde_json::{Value, json};
+use serde_json::json;
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
-use tamp_core::MotionPlanner;
-use tamp_planner::{
-    RuleSwitches, TaskPlan, TaskPlanner, TaskPlannerConfig, TaskSpec, TrapezoidTimer,
-    random_obstacles,
-};
+use std::time::Instant;
+use testbed::bed::Testbed;
+use testbed::exec::{self, ExecResult, Faults};
+use testbed::record;
+use testbed::trial::{Phase, Status, Summary, TrialConfig, TrialReport, run_trial};
 
 /// Options of `eval-wipe`.
 #[derive(clap::Args, Debug)]
@@ -335,7 +325,7 @@ pub fn run(mut args: Args) -> Result<()> {
 /// A line above the progress bars, or on stderr when they are hidden (no terminal).
 fn say(bars: &MultiProgress, line: String) -> Result<()> {
     if bars.is_hidden() {
-        eoutln!("{line}");
+        eprintln!("{line}");
     } else {
         bars.println(line)?;
     }
@@ -389,21 +379,34 @@ fn print_table(trials: &[TrialReport], s: &Summary) {
     outln!("{:>22} {:>8} {:>8} {:>8}", "", "min", "mean", "max");
     outln!(
         "{:>22} {:>7.2}% {:>7.2}% {:>7.2}%",
-        "coverage", s.coverage_pct_min, s.coverage_pct_mean, s.coverage_pct_max
+        "coverage",
+        s.coverage_pct_min,
+        s.coverage_pct_mean,
+        s.coverage_pct_max
     );
     outln!(
         "{:>22} {:>7.2}% {:>7.2}% {:>7.2}%",
-        "removal (Preston)", s.removal_pct_min, s.removal_pct_mean, s.removal_pct_max
+        "removal (Preston)",
+        s.removal_pct_min,
+        s.removal_pct_mean,
+        s.removal_pct_max
     );
     if s.trials_ok > 0 {
         outln!(
             "force after the ramp: {:.2} .. {:.2} N (RMS error {:.3} N); lowest in contact {:.2} N",
-            s.force_min_n, s.force_max_n, s.force_rms_error_n, s.force_min_contact_n,
+            s.force_min_n,
+            s.force_max_n,
+            s.force_rms_error_n,
+            s.force_min_contact_n,
         );
     }
     outln!(
         "collisions {}; planning {:.2} s mean; wall {:.1} s; {} of {} trials complete",
-        s.collisions, s.plan_s_mean, s.wall_s, s.trials_ok, s.trials
+        s.collisions,
+        s.plan_s_mean,
+        s.wall_s,
+        s.trials_ok,
+        s.trials
     );
 }
 
@@ -413,6 +416,7 @@ mod tests {
     //! and its answers to bad input.
     use super::*;
     use clap::Parser;
+    use serde_json::Value;
 
     #[derive(Parser)]
     struct Cli {

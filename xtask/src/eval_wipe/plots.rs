@@ -2,13 +2,13 @@
 //! Fig. 7) and, per trial, the powder map before and after with the obstacles' moves
 //! (paper Fig. 8).
 
-use testbed::exec::{ExecResult, StripLog};
-use testbed::bed::Testbed;
 use anyhow::{Result, anyhow};
 use nalgebra::{Point2, Vector2};
 use plotters::prelude::*;
 use std::path::Path;
 use tamp_core::Pose;
+use testbed::bed::Testbed;
+use testbed::exec::{ExecResult, StripLog};
 
 fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow!("plot: {e}")

@@ -49,11 +49,16 @@ pub fn check_validator(
     };
     for (i, q) in states.iter().enumerate() {
         if q.len() != n {
-            return Err(format!("state {i} has {} values, the validator {n}", q.len()));
+            return Err(format!(
+                "state {i} has {} values, the validator {n}",
+                q.len()
+            ));
         }
         let ok = v.is_valid(q);
         if v.is_valid(q) != ok {
-            return Err(format!("state {i}: is_valid answers differently when asked again"));
+            return Err(format!(
+                "state {i}: is_valid answers differently when asked again"
+            ));
         }
         r.states += 1;
         r.valid += usize::from(ok);
@@ -69,7 +74,9 @@ pub fn check_validator(
         let (a, b) = (&w[0], &w[1]);
         let check = v.check_motion(a, b);
         if v.check_motion(a, b) != check {
-            return Err(format!("segment {i}: check_motion answers differently when asked again"));
+            return Err(format!(
+                "segment {i}: check_motion answers differently when asked again"
+            ));
         }
         r.segments += 1;
         match check {
@@ -90,7 +97,9 @@ pub fn check_validator(
             }
             MotionCheck::Invalid { last_valid } => {
                 if !(0.0..1.0).contains(&last_valid) {
-                    return Err(format!("segment {i}: last_valid {last_valid} not in [0, 1)"));
+                    return Err(format!(
+                        "segment {i}: last_valid {last_valid} not in [0, 1)"
+                    ));
                 }
                 if !v.is_valid(a) && last_valid != 0.0 {
                     return Err(format!(
@@ -124,7 +133,10 @@ pub fn check_validator(
 pub fn check_constraint_jacobian(c: &dyn Constraint, q: &[f64], h: f64) -> Result<f64, String> {
     let (n, k) = (c.ambient_dim(), c.co_dim());
     if q.len() != n {
-        return Err(format!("q has {} values, the constraint's space {n}", q.len()));
+        return Err(format!(
+            "q has {} values, the constraint's space {n}",
+            q.len()
+        ));
     }
     let mut jac = DMatrix::zeros(k, n);
     c.jacobian(q, &mut jac);
@@ -177,13 +189,15 @@ pub fn check_controller<C: Controller>(c: &mut C, q: &[f64], dt: f64) -> Result<
     };
     let mut tau = vec![f64::NAN; dof];
     c.reset(q, &zeros).map_err(|e| format!("reset: {e}"))?;
-    c.step(dt, &m, &r, &mut tau).map_err(|e| format!("step: {e}"))?;
+    c.step(dt, &m, &r, &mut tau)
+        .map_err(|e| format!("step: {e}"))?;
     if let Some(i) = tau.iter().position(|t| !t.is_finite()) {
         return Err(format!("torque {i} is not finite: {}", tau[i]));
     }
     let first = tau.clone();
     c.reset(q, &zeros).map_err(|e| format!("reset: {e}"))?;
-    c.step(dt, &m, &r, &mut tau).map_err(|e| format!("step: {e}"))?;
+    c.step(dt, &m, &r, &mut tau)
+        .map_err(|e| format!("step: {e}"))?;
     if tau != first {
         return Err(format!(
             "after a reset the same measurement gives {tau:?}, first {first:?}"
@@ -217,7 +231,10 @@ mod tests {
         let r = check_validator(&w, None, &states, 200).expect("conforms");
         assert_eq!(r.states, 40);
         assert!(r.valid > 0 && r.valid < r.states, "{r:?}");
-        assert!(r.valid_segments > 0 && r.valid_segments < r.segments, "{r:?}");
+        assert!(
+            r.valid_segments > 0 && r.valid_segments < r.segments,
+            "{r:?}"
+        );
     }
 
     /// A validator that calls every segment valid, whatever lies between its ends.

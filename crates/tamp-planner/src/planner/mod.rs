@@ -23,13 +23,13 @@ use crate::grasp::{GraspMode, GraspParams, grasp_modes, grasp_pose};
 use crate::interfaces::{PathTimer, StripPlanner, TaskGeometry};
 use crate::spec::{ArmId, TaskSpec};
 use crate::state::{ObstacleState, TaskState, Transition};
+use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use rand::Rng;
+use std::time::{Duration, Instant};
 use tamp_core::planning::{
     MotionCheck, MotionPlanner, MotionValidator, Problem, Termination, uniform01,
 };
 use tamp_core::{FeasibilityPredictor, InverseKinematics, Kinematics, Pose};
-use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
-use rand::Rng;
-use std::time::{Duration, Instant};
 
 mod motion;
 mod push;
@@ -37,7 +37,6 @@ mod rules;
 mod sampling;
 #[cfg(test)]
 mod tests;
-
 
 /// One arm as the planner uses it: kinematics, IK of its tool and, optionally, a
 /// reachability predictor (robot-scope rule). Poses given to `ik` and `predictor` are

@@ -137,7 +137,12 @@ impl TaskPlanner<'_> {
     /// `state` with obstacle `obstacle` carried by the gripper at configuration `q` as
     /// it is pushed: attached where it rests relative to the tool (the validators'
     /// view of the push's straight horizontal motion).
-    pub(super) fn push_carry_state(&self, state: &TaskState, obstacle: usize, q: &[f64]) -> Option<TaskState> {
+    pub(super) fn push_carry_state(
+        &self,
+        state: &TaskState,
+        obstacle: usize,
+        q: &[f64],
+    ) -> Option<TaskState> {
         let ObstacleState::Resting { pose } = state.obstacles.get(obstacle)? else {
             return None;
         };
@@ -153,7 +158,12 @@ impl TaskPlanner<'_> {
 
     /// Where a pushed obstacle rests given where the hand carried it to (`carried`):
     /// that position in the plane, its resting height and orientation unchanged.
-    pub(super) fn pushed_pose(&self, state: &TaskState, obstacle: usize, carried: &Pose) -> Option<Pose> {
+    pub(super) fn pushed_pose(
+        &self,
+        state: &TaskState,
+        obstacle: usize,
+        carried: &Pose,
+    ) -> Option<Pose> {
         let ObstacleState::Resting { pose } = state.obstacles.get(obstacle)? else {
             return None;
         };

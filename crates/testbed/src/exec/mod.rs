@@ -26,13 +26,13 @@ use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use nric_control::{ForceGains, IccGains, JointGains, Mode, NricConfig, NricController};
 use rand::SeedableRng;
 use std::sync::Arc;
-use tamp_planner::{ArmId, ObstacleSpec, Segment, SegmentKind, TaskPlan, TaskSpec, Transition};
 use tamp_core::{
     Controller, ForceTask, InverseKinematics, JointLimits, Kinematics, Plant as _, Pose,
 };
+use tamp_planner::{ArmId, ObstacleSpec, Segment, SegmentKind, TaskPlan, TaskSpec, Transition};
 use wipe_sim::{
-    ArmPlant, Footprint, FtSensor, JointFriction, MassScaled, Obstacles, PadContact, PlantConfig,
-    PowderMap, Preston, Surface, Testbed as SimBed,
+    ArmPlant, ArmRig, Footprint, FtSensor, JointFriction, MassScaled, Obstacles, PadContact,
+    PlantConfig, PowderMap, Preston, Surface,
 };
 
 /// Control period (s).
@@ -71,11 +71,11 @@ mod types;
 /// The dynamics a simulated arm runs on: the model with the plant's mass error.
 type PlantModel = MassScaled<RobotModel>;
 pub use types::{
-    Collision, ExecConfig, ExecResult, Faults, Move, Snapshot, StripLog, dirt_grid,
+    Collision, ExecConfig, ExecResult, Faults, Move, POWDER_EVERY, Snapshot, StripLog, dirt_grid,
 };
 
 struct ArmSim {
-    bed: SimBed<PlantModel>,
+    bed: ArmRig<PlantModel>,
     ctrl: NricController<RobotModel>,
     model: Arc<RobotModel>,
     base: Pose,
@@ -298,7 +298,7 @@ impl<'a> Executor<'a> {
             let mut ctrl = NricController::new(model.clone(), ccfg)?;
             ctrl.reset(&q0, &vec![0.0; dof])?;
             Ok(ArmSim {
-                bed: SimBed::new(plant, sensor, None),
+                bed: ArmRig::new(plant, sensor, None),
                 ctrl,
                 limits: model.joint_limits().to_vec(),
                 model: Arc::new(model),
@@ -861,8 +861,6 @@ impl<'a> Executor<'a> {
         });
         Ok(())
     }
-
-    /// IK of the wiper's pad at `target` (robot frame), warm-started at `seed`.
 }
 
 /// Fails unless every waypoint of `seg` has `dof` values.

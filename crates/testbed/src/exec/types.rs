@@ -165,5 +165,3 @@ pub struct ExecResult {
     /// Names and full sizes of the obstacles (m).
     pub obstacle_boxes: Vec<(String, Vector3<f64>)>,
 }
-
-

@@ -5,6 +5,7 @@
 use super::*;
 
 impl Executor<'_> {
+    /// IK of the wiper's pad at `target` (robot frame), warm-started at `seed`.
     fn wiper_ik(&mut self, target: &Pose, seed: &[f64]) -> Result<Vec<f64>> {
         let sol = self
             .wiper_ik

@@ -16,7 +16,8 @@
 //! lanes. `steps` is the `ArmChecker` with every resolution step checked, in bisection
 //! order. All three accept exactly the same states.
 
-
+use super::{ProblemFile, fine_check, world_for};
+use crate::Progress;
 use anyhow::Result;
 use geom_gjk::{ArmChecker, BatchChecker, CheckerOptions, ClearanceChecker, RobotCollider};
 use motion_rrt::{
@@ -32,8 +33,6 @@ use tamp_core::planning::BoxSampler;
 use tamp_core::{
     MotionCheck, MotionPlanner, MotionValidator, Problem, StateValidator, Termination,
 };
-use super::{ProblemFile, fine_check, world_for};
-use crate::Progress;
 
 /// The options of a benchmark run, as `cargo xtask bench-mbm` takes them.
 #[derive(clap::Args, Debug, Clone)]
@@ -352,4 +351,3 @@ pub fn bench_file(
         marked_invalid,
     })
 }
-

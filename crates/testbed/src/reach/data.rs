@@ -1,33 +1,17 @@
 //! Sampled poses and the resumable label files.
 
-use anyhow::{Context, Result, bail};
-use feasibility_svm::{
-    Accuracies, AnswerPath, Encoding, EncodingScore, FEATURE_VERSION, FeatureMap, Kernel,
-    MODEL_FORMAT, MODEL_FORMAT_VERSION, ModelFile, ReachPredictor, Scaler, TrainingInfo,
-};
-use geom_gjk::{ArmChecker, CollisionWorld, RobotCollider};
-use kin_urdf::{IkConfig, IkSolver, RobotModel};
-use motion_rrt::RrtConnect;
-use nalgebra::{Matrix6xX, Quaternion, Translation3, UnitQuaternion, Vector3};
-use rand::SeedableRng;
-use rand_pcg::Pcg64;
+use super::label::{Labeller, SamplingBall, sample_pose, sample_rng};
+use super::options::{Spin, TrainOptions};
+use crate::Progress;
+use anyhow::{Context, Result};
+use feasibility_svm::FeatureMap;
+use nalgebra::{Quaternion, Translation3, UnitQuaternion};
 use rayon::prelude::*;
-use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::time::{Duration, Instant};
-use svm_train::{
-    Confusion, Dataset, GridPoint, GridSearch, HoldoutPoint, HoldoutResult, HoldoutSearch,
-    SvcParams, pick_best, train, train_edited,
-};
-use tamp_core::planning::uniform01;
-use tamp_planner::scene::Scene;
-use tamp_core::{InverseKinematics, Kinematics, MotionPlanner, Pose, Problem, Termination};
-use super::*;
-use crate::Progress;
-
+use svm_train::Dataset;
+use tamp_core::Pose;
 
 /// The resumable label file
 /// `<dir>/<robot>-<kind>-s<seed>[-p<passes>][-t<ik tries>][-spin].csv`: one-pass
@@ -73,12 +57,17 @@ pub fn split_poses(
 /// A labelled pose as stored in the resumable file.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LabelledPose {
+    /// The tool pose (base frame).
     pub pose: Pose,
+    /// Whether the labeller reached it.
     pub feasible: bool,
 }
 
+/// The first line of a label file.
 pub const LABEL_HEADER: &str = "index,x,y,z,qw,qx,qy,qz,label";
 
+/// The labels stored in `path` by sample index (none if the file does not exist);
+/// fails on a malformed line, naming it.
 pub fn read_labels(path: &Path) -> Result<BTreeMap<u64, LabelledPose>> {
     let mut out = BTreeMap::new();
     if !path.is_file() {
@@ -118,8 +107,7 @@ pub fn read_labels(path: &Path) -> Result<BTreeMap<u64, LabelledPose>> {
 /// index order.
 pub fn label_range(
     robot: &str,
-    centre: &Vector3<f64>,
-    radius: f64,
+    ball: &SamplingBall,
     labeller: &dyn Labeller,
     seed: u64,
     range: std::ops::Range<u64>,
@@ -144,7 +132,7 @@ pub fn label_range(
                 .par_iter()
                 .map(|&i| {
                     let mut rng = sample_rng(seed, i);
-                    let pose = sample_pose(centre, radius, &mut rng);
+                    let pose = sample_pose(ball, &mut rng);
                     let feasible = labeller.label(&pose, &mut rng);
                     progress.inc(1);
                     (i, LabelledPose { pose, feasible })
@@ -175,10 +163,10 @@ pub fn label_range(
     Ok(range.filter_map(|i| done.get(&i).copied()).collect())
 }
 
+/// The feature rows of `poses` under `map` with their labels.
 pub fn to_dataset(map: &FeatureMap, poses: &[LabelledPose]) -> Result<Dataset> {
     Ok(Dataset::new(
         poses.iter().map(|p| map.features(&p.pose)).collect(),
         poses.iter().map(|p| p.feasible).collect(),
     )?)
 }
-

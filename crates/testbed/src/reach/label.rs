@@ -1,11 +1,10 @@
 //! Labelling a tool pose by planning: IK, a collision-free path from home, the
 //! spin about the last joint that the features do not see.
 
+use super::data::LabelledPose;
+use super::options::{Spin, TrainOptions};
 use anyhow::{Context, Result, bail};
-use feasibility_svm::{
-    Accuracies, AnswerPath, Encoding, EncodingScore, FEATURE_VERSION, FeatureMap, Kernel,
-    MODEL_FORMAT, MODEL_FORMAT_VERSION, ModelFile, ReachPredictor, Scaler, TrainingInfo,
-};
+use feasibility_svm::FeatureMap;
 use geom_gjk::{ArmChecker, CollisionWorld, RobotCollider};
 use kin_urdf::{IkConfig, IkSolver, RobotModel};
 use motion_rrt::RrtConnect;
@@ -13,21 +12,12 @@ use nalgebra::{Matrix6xX, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 use rayon::prelude::*;
-use serde::Serialize;
-use std::collections::BTreeMap;
-use std::io::{BufRead, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
-use svm_train::{
-    Confusion, Dataset, GridPoint, GridSearch, HoldoutPoint, HoldoutResult, HoldoutSearch,
-    SvcParams, pick_best, train, train_edited,
-};
+use std::time::Duration;
 use tamp_core::planning::uniform01;
-use tamp_planner::scene::Scene;
 use tamp_core::{InverseKinematics, Kinematics, MotionPlanner, Pose, Problem, Termination};
-use super::*;
-
+use tamp_planner::scene::Scene;
 
 // ---------------------------------------------------------------------------
 // Labelling
@@ -82,7 +72,7 @@ pub struct LastAxisSpin {
 
 impl LastAxisSpin {
     /// The spin of `map`'s last joint.
-    fn new(map: &FeatureMap) -> Self {
+    pub(crate) fn new(map: &FeatureMap) -> Self {
         let spec = map.spec();
         let [w, i, j, k] = spec.tool_to_last_rotation;
         Self {
@@ -95,7 +85,7 @@ impl LastAxisSpin {
     }
 
     /// `tool_pose` turned by `angle` (rad) about the last joint's axis.
-    fn spun(&self, tool_pose: &Pose, angle: f64) -> Pose {
+    pub(crate) fn spun(&self, tool_pose: &Pose, angle: f64) -> Pose {
         tool_pose
             * self.tool_to_last
             * UnitQuaternion::from_axis_angle(&self.axis, angle)
@@ -118,12 +108,19 @@ pub trait Labeller: Sync {
 /// the home configuration by a collision-free RRT-Connect path within a timeout;
 /// repeated with fresh random choices up to `passes` times while it fails.
 pub struct PlanningLabeller {
+    /// The IK solver of the tool link.
     pub ik: IkSolver<RobotModel>,
+    /// The arm's collision checker in its world (self-collision and the static scene).
     pub checker: ArmChecker,
+    /// Where every labelling plan starts.
     pub home: Vec<f64>,
+    /// The arm's joint limits.
     pub limits: Vec<tamp_core::JointLimits>,
+    /// IK attempts (random restarts) per pass.
     pub ik_tries: u32,
+    /// Passes with fresh random choices before a pose is called infeasible.
     pub passes: u32,
+    /// The RRT-Connect timeout of one plan.
     pub timeout: Duration,
     /// `Some` for `--spin free`: every IK try but the very first turns the target
     /// about the last joint's axis by a fresh random angle.
@@ -210,10 +207,11 @@ pub fn any_pass(passes: u32, mut attempt: impl FnMut() -> bool) -> bool {
 
 /// One robot as the trainer needs it.
 pub struct RobotSetup {
+    /// The robot's feature map (base, encoding).
     pub map: FeatureMap,
-    /// Centre and radius of the sampling ball (base frame).
-    pub centre: Vector3<f64>,
-    pub radius: f64,
+    /// Where tool poses are sampled.
+    pub ball: SamplingBall,
+    /// How poses are labelled.
     pub labeller: PlanningLabeller,
 }
 
@@ -307,8 +305,10 @@ pub fn setup_robot(
     let spin = (args.spin == Spin::Free).then(|| LastAxisSpin::new(&map));
     Ok(RobotSetup {
         map,
-        centre,
-        radius: 1.1 * reach,
+        ball: SamplingBall {
+            centre,
+            radius: 1.1 * reach,
+        },
         labeller: PlanningLabeller {
             ik,
             checker,
@@ -327,8 +327,18 @@ pub fn sample_rng(seed: u64, index: u64) -> Pcg64 {
     Pcg64::seed_from_u64(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ index)
 }
 
+/// The ball tool positions are sampled in (base frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SamplingBall {
+    /// Centre (m).
+    pub centre: Vector3<f64>,
+    /// Radius (m).
+    pub radius: f64,
+}
+
 /// A random tool pose: position uniform in the ball, orientation uniform (Shoemake).
-pub fn sample_pose(centre: &Vector3<f64>, radius: f64, rng: &mut Pcg64) -> Pose {
+pub fn sample_pose(ball: &SamplingBall, rng: &mut Pcg64) -> Pose {
+    let SamplingBall { centre, radius } = *ball;
     let p = loop {
         let v = Vector3::new(
             2.0 * uniform01(rng) - 1.0,

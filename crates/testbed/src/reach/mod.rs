@@ -14,38 +14,19 @@ mod train;
 
 pub use data::{LabelledPose, label_range, labels_file, read_labels, split_poses, to_dataset};
 pub use label::{
-    LastAxisSpin, Labeller, PlanningLabeller, RobotSetup, feature_map_of, relabel_check,
-    sample_pose, sample_rng, setup_robot,
+    Labeller, LastAxisSpin, PlanningLabeller, RobotSetup, SamplingBall, feature_map_of,
+    relabel_check, sample_pose, sample_rng, setup_robot,
 };
 pub use options::{Spin, TrainOptions};
 pub use train::{Evaluation, Table, TableRow, evaluate, fixed_spin_accuracy, train_model};
 
 use crate::Progress;
 use anyhow::{Context, Result, bail};
-use feasibility_svm::{
-    Accuracies, AnswerPath, Encoding, EncodingScore, FEATURE_VERSION, FeatureMap, Kernel,
-    MODEL_FORMAT, MODEL_FORMAT_VERSION, ModelFile, ReachPredictor, Scaler, TrainingInfo,
-};
-use geom_gjk::{ArmChecker, CollisionWorld, RobotCollider};
-use kin_urdf::{IkConfig, IkSolver, RobotModel};
-use motion_rrt::RrtConnect;
-use nalgebra::{Matrix6xX, Quaternion, Translation3, UnitQuaternion, Vector3};
-use rand::SeedableRng;
-use rand_pcg::Pcg64;
-use rayon::prelude::*;
-use serde::Serialize;
-use std::collections::BTreeMap;
-use std::io::{BufRead, Write};
-use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::time::{Duration, Instant};
-use svm_train::{
-    Confusion, Dataset, GridPoint, GridSearch, HoldoutPoint, HoldoutResult, HoldoutSearch,
-    SvcParams, pick_best, train, train_edited,
-};
-use tamp_core::planning::uniform01;
+use feasibility_svm::{Encoding, ReachPredictor};
+use std::path::Path;
+use std::time::Instant;
 use tamp_planner::scene::Scene;
-use tamp_core::{InverseKinematics, Kinematics, MotionPlanner, Pose, Problem, Termination};
+
 /// Runs a training (or, with `test_only`, a test) of the robots `args.robot` names in
 /// the test-bed scene of `root` (the workspace root): labels, trains and writes each
 /// model and `table1.json` (or `table1-test-only.json`), and returns Table 1's rows
@@ -73,8 +54,8 @@ pub fn run(args: &TrainOptions, root: &Path, progress: &dyn Progress) -> Result<
         let setup = setup_robot(name, &scene, root, args)?;
         eprintln!(
             "{name}: sampling ball radius {:.3} m about {:?}",
-            setup.radius,
-            setup.centre.as_slice()
+            setup.ball.radius,
+            setup.ball.centre.as_slice()
         );
         let model_path = out.join(format!("{name}-reach.json"));
         if args.test_only {
@@ -86,8 +67,7 @@ pub fn run(args: &TrainOptions, root: &Path, progress: &dyn Progress) -> Result<
             let t0 = Instant::now();
             let poses = label_range(
                 name,
-                &setup.centre,
-                setup.radius,
+                &setup.ball,
                 &setup.labeller,
                 stream,
                 0..args.samples as u64,
@@ -129,8 +109,7 @@ pub fn run(args: &TrainOptions, root: &Path, progress: &dyn Progress) -> Result<
         let t0 = Instant::now();
         let poses = label_range(
             name,
-            &setup.centre,
-            setup.radius,
+            &setup.ball,
             &setup.labeller,
             args.seed,
             0..total,
@@ -177,7 +156,7 @@ pub fn run(args: &TrainOptions, root: &Path, progress: &dyn Progress) -> Result<
             &predictor,
             &data_dir,
             "labels",
-            &args,
+            args,
             args.samples as u64,
             test_poses,
         )?;
@@ -210,12 +189,11 @@ pub fn run(args: &TrainOptions, root: &Path, progress: &dyn Progress) -> Result<
     });
     std::fs::write(
         &table_path,
-        serde_json::to_string_pretty(&Table { robots: rows })?,
+        serde_json::to_string_pretty(&Table { robots: &rows })?,
     )?;
     eprintln!("wrote {}", table_path.display());
     Ok(rows)
 }
-
 
 #[cfg(test)]
 mod tests;

@@ -1,32 +1,8 @@
 //! The options of a training run and the label definition.
 
-use anyhow::{Context, Result, bail};
-use feasibility_svm::{
-    Accuracies, AnswerPath, Encoding, EncodingScore, FEATURE_VERSION, FeatureMap, Kernel,
-    MODEL_FORMAT, MODEL_FORMAT_VERSION, ModelFile, ReachPredictor, Scaler, TrainingInfo,
-};
-use geom_gjk::{ArmChecker, CollisionWorld, RobotCollider};
-use kin_urdf::{IkConfig, IkSolver, RobotModel};
-use motion_rrt::RrtConnect;
-use nalgebra::{Matrix6xX, Quaternion, Translation3, UnitQuaternion, Vector3};
-use rand::SeedableRng;
-use rand_pcg::Pcg64;
-use rayon::prelude::*;
-use serde::Serialize;
-use std::collections::BTreeMap;
-use std::io::{BufRead, Write};
-use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::time::{Duration, Instant};
-use svm_train::{
-    Confusion, Dataset, GridPoint, GridSearch, HoldoutPoint, HoldoutResult, HoldoutSearch,
-    SvcParams, pick_best, train, train_edited,
-};
-use tamp_core::planning::uniform01;
-use tamp_planner::scene::Scene;
-use tamp_core::{InverseKinematics, Kinematics, MotionPlanner, Pose, Problem, Termination};
-use super::*;
-
+use anyhow::Result;
+use feasibility_svm::Encoding;
+use std::path::PathBuf;
 
 /// The options of a training (or test-only) run, as `cargo xtask train-svm` takes them;
 /// [`Default`] gives the command line's defaults.

@@ -5,6 +5,14 @@ use super::label::*;
 use super::options::*;
 use super::train::*;
 use super::*;
+use feasibility_svm::FeatureMap;
+use kin_urdf::RobotModel;
+use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+use svm_train::{GridPoint, SvcParams};
+use tamp_core::planning::uniform01;
+use tamp_core::{Kinematics, Pose};
 
 /// Feasible when the tool is within 0.8 m of the origin.
 struct BallLabeller;
@@ -21,8 +29,30 @@ fn labelling_resumes_without_relabelling_and_is_deterministic() -> Result<()> {
     let path = dir.join("labels.csv");
     let _ = std::fs::remove_file(&path);
     let c = Vector3::zeros();
-    let first = label_range("t", &c, 1.2, &BallLabeller, 3, 0..300, &path, &crate::NoProgress)?;
-    let again = label_range("t", &c, 1.2, &BallLabeller, 3, 0..500, &path, &crate::NoProgress)?;
+    let first = label_range(
+        "t",
+        &SamplingBall {
+            centre: c,
+            radius: 1.2,
+        },
+        &BallLabeller,
+        3,
+        0..300,
+        &path,
+        &crate::NoProgress,
+    )?;
+    let again = label_range(
+        "t",
+        &SamplingBall {
+            centre: c,
+            radius: 1.2,
+        },
+        &BallLabeller,
+        3,
+        0..500,
+        &path,
+        &crate::NoProgress,
+    )?;
     assert_eq!(again.len(), 500);
     for (a, b) in again[..300].iter().zip(&first) {
         assert_eq!(a.feasible, b.feasible);
@@ -33,7 +63,18 @@ fn labelling_resumes_without_relabelling_and_is_deterministic() -> Result<()> {
     assert_eq!(lines, 501, "header + 500 samples, none labelled twice");
     let fresh = dir.join("fresh.csv");
     let _ = std::fs::remove_file(&fresh);
-    let direct = label_range("t", &c, 1.2, &BallLabeller, 3, 0..500, &fresh, &crate::NoProgress)?;
+    let direct = label_range(
+        "t",
+        &SamplingBall {
+            centre: c,
+            radius: 1.2,
+        },
+        &BallLabeller,
+        3,
+        0..500,
+        &fresh,
+        &crate::NoProgress,
+    )?;
     for (a, b) in direct.iter().zip(&again) {
         assert_eq!(a.feasible, b.feasible);
         assert!((a.pose.translation.vector - b.pose.translation.vector).norm() < 1e-12);
@@ -358,7 +399,13 @@ fn sampled_poses_fill_the_ball() {
     let c = Vector3::new(0.0, 0.0, 0.3);
     let mut inside_half = 0;
     for _ in 0..4000 {
-        let p = sample_pose(&c, 1.0, &mut rng);
+        let p = sample_pose(
+            &SamplingBall {
+                centre: c,
+                radius: 1.0,
+            },
+            &mut rng,
+        );
         let d = (p.translation.vector - c).norm();
         assert!(d <= 1.0 + 1e-12);
         assert!((p.rotation.norm() - 1.0).abs() < 1e-12);

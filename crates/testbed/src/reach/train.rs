@@ -1,31 +1,19 @@
 //! Model selection, training and the figures of Table 1.
 
-use anyhow::{Context, Result, bail};
+use super::data::{LabelledPose, labels_file, read_labels};
+use super::options::{Spin, TrainOptions};
+use anyhow::{Context, Result};
 use feasibility_svm::{
     Accuracies, AnswerPath, Encoding, EncodingScore, FEATURE_VERSION, FeatureMap, Kernel,
     MODEL_FORMAT, MODEL_FORMAT_VERSION, ModelFile, ReachPredictor, Scaler, TrainingInfo,
 };
-use geom_gjk::{ArmChecker, CollisionWorld, RobotCollider};
-use kin_urdf::{IkConfig, IkSolver, RobotModel};
-use motion_rrt::RrtConnect;
-use nalgebra::{Matrix6xX, Quaternion, Translation3, UnitQuaternion, Vector3};
-use rand::SeedableRng;
-use rand_pcg::Pcg64;
-use rayon::prelude::*;
 use serde::Serialize;
-use std::collections::BTreeMap;
-use std::io::{BufRead, Write};
-use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::path::Path;
+use std::time::Instant;
 use svm_train::{
     Confusion, Dataset, GridPoint, GridSearch, HoldoutPoint, HoldoutResult, HoldoutSearch,
     SvcParams, pick_best, train, train_edited,
 };
-use tamp_core::planning::uniform01;
-use tamp_planner::scene::Scene;
-use tamp_core::{InverseKinematics, Kinematics, MotionPlanner, Pose, Problem, Termination};
-use super::*;
 
 // ---------------------------------------------------------------------------
 // Training and reporting
@@ -109,9 +97,11 @@ pub fn fixed_spin_accuracy(
     Ok(Some(acc))
 }
 
+/// Table 1 as written to `table1.json`.
 #[derive(Debug, Serialize)]
-pub struct Table {
-    pub robots: Vec<TableRow>,
+pub struct Table<'a> {
+    /// One row per robot.
+    pub robots: &'a [TableRow],
 }
 
 /// Encoding comparison and grid search on a subsample, then the weight of the best
@@ -451,9 +441,11 @@ pub fn holdout_stage(
 
 /// What [`evaluate`] measures.
 pub struct Evaluation {
+    /// Accuracy on all, feasible and infeasible test poses.
     pub acc: Accuracies,
     /// Median and mean time per prediction (pose to label), ns.
     pub ns_median: f64,
+    /// Mean time per prediction, ns.
     pub ns_mean: f64,
     /// Labels on which the predictor's answer differs from the f64 reference path.
     pub disagree: usize,
@@ -491,4 +483,3 @@ pub fn evaluate(p: &ReachPredictor, poses: &[LabelledPose]) -> Evaluation {
         fallbacks,
     }
 }
-

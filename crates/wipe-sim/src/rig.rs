@@ -28,7 +28,7 @@ pub struct TickRecord {
 /// An arm plant with its F/T sensor and (optionally) the powder map of the region it
 /// wipes, stepped together with a controller.
 #[derive(Debug, Clone)]
-pub struct Testbed<D: Dynamics> {
+pub struct ArmRig<D: Dynamics> {
     /// The plant.
     pub plant: ArmPlant<D>,
     /// The wrist sensor.
@@ -40,8 +40,8 @@ pub struct Testbed<D: Dynamics> {
     qd: Vec<f64>,
 }
 
-impl<D: Dynamics> Testbed<D> {
-    /// A test bed of `plant`, `sensor` and `powder`.
+impl<D: Dynamics> ArmRig<D> {
+    /// A rig of `plant`, `sensor` and `powder`.
     pub fn new(plant: ArmPlant<D>, sensor: FtSensor, powder: Option<PowderMap>) -> Self {
         let n = plant.dof();
         Self {
