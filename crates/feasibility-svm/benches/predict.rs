@@ -1,11 +1,16 @@
-//! Per-query prediction time of the fast f32 path (dispatched to the CPU's vector
-//! unit, and on the baseline target) and the f64 reference path, for
-//! models of 1,000 to 4,000 support vectors in the 7-column sin/cos encoding, and of
-//! the committed models (`assets/models/*-reach.json`, or those in `$REACH_MODEL_DIR`) from tool pose to answer
-//! (all poses; only those the fast path answers alone; the feature encoding alone).
+//! Per-query prediction time of the fast f32 path and the f64 reference path, for
+//! synthetic models of 1,000 to 4,000 support vectors in 7 columns, and of the
+//! committed models (`assets/models/*-reach.json` of the workspace, or those in
+//! `$REACH_MODEL_DIR`; skipped where absent) from tool pose to answer (all poses;
+//! only those the fast path answers alone; the feature encoding alone).
+//!
+//! `fast_f32` and `pose_to_answer` take the run-time dispatch's path (on an
+//! AVX2-only CPU the AVX2 + FMA kernel, with AVX-512 that kernel); the `_portable`
+//! entries the portable lane loops through pulp's dispatch (what AVX2-only CPUs
+//! ran before the AVX2 kernel), `_baseline` the baseline target, side by side.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use feasibility_svm::{AnswerPath, FastRbf, RbfSvm, ReachPredictor, Scaler};
+use feasibility_svm::{AnswerPath, Backend, FastRbf, RbfSvm, ReachPredictor, Scaler};
 use nalgebra::{Isometry3, Vector3};
 use std::hint::black_box;
 use tamp_core::FeasibilityPredictor;
@@ -38,6 +43,16 @@ fn bench(c: &mut Criterion) {
             })
         });
         g.bench_with_input(
+            BenchmarkId::new("fast_f32_portable", n_sv),
+            &n_sv,
+            |b, _| {
+                b.iter(|| {
+                    i = (i + 1) % queries.len();
+                    black_box(fast.decision_bounded_on(black_box(&queries[i]), Backend::Portable))
+                })
+            },
+        );
+        g.bench_with_input(
             BenchmarkId::new("fast_f32_baseline", n_sv),
             &n_sv,
             |b, _| {
@@ -57,6 +72,7 @@ fn bench(c: &mut Criterion) {
     g.finish();
 
     let mut g = c.benchmark_group("reach_predict");
+    eprintln!("run-time dispatch: {:?}", Backend::best());
     // REACH_MODEL_DIR: models of another directory (a candidate before it is committed).
     let dir = std::env::var_os("REACH_MODEL_DIR").map_or_else(
         || std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/models"),
@@ -80,6 +96,12 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 i = (i + 1) % poses.len();
                 black_box(p.predict(black_box(&poses[i])))
+            })
+        });
+        g.bench_function(BenchmarkId::new("pose_to_answer_portable", &id), |b| {
+            b.iter(|| {
+                i = (i + 1) % poses.len();
+                black_box(p.predict_certified_on(black_box(&poses[i]), Backend::Portable))
             })
         });
         // Poses the fast path answers alone (its bound decides): the time of the

@@ -2,7 +2,7 @@
 
 use crate::error::{Error, Result, check_finite};
 use crate::features::{Encoding, FEATURE_VERSION, FeatureMap, FeatureMapSpec, MAX_ENCODED_DIM};
-use crate::svm::{FastRbf, RbfSvm, Scaler};
+use crate::svm::{Backend, FastRbf, RbfSvm, Scaler};
 use serde::{Deserialize, Serialize};
 use tamp_core::{FeasibilityPredictor, Pose, Prediction};
 
@@ -310,6 +310,37 @@ impl ReachPredictor {
     /// of the threshold, else the refined path when its bound
     /// ([`crate::FastRbf::decision_refined`]) cannot, the reference path otherwise.
     pub fn predict_encoded(&self, x: &[f64]) -> (Prediction, AnswerPath) {
+        self.certify(x, |x, refined| {
+            Some(if refined {
+                self.fast.decision_refined(x)
+            } else {
+                self.fast.decision_bounded(x)
+            })
+        })
+    }
+
+    /// [`ReachPredictor::predict_encoded`] with the fast and the refined paths on
+    /// the given inner loops (for comparing them); `None` where the CPU lacks them.
+    pub fn predict_encoded_on(&self, x: &[f64], backend: Backend) -> Option<(Prediction, AnswerPath)> {
+        backend.is_available().then(|| {
+            self.certify(x, |x, refined| {
+                if refined {
+                    self.fast.decision_refined_on(x, backend)
+                } else {
+                    self.fast.decision_bounded_on(x, backend)
+                }
+            })
+        })
+    }
+
+    /// The certified answer from the fast and refined paths of `path(x, refined)`
+    /// (none: not certain), else the reference's.
+    #[inline(always)]
+    fn certify(
+        &self,
+        x: &[f64],
+        path: impl Fn(&[f64], bool) -> Option<crate::BoundedDecision>,
+    ) -> (Prediction, AnswerPath) {
         let answer = |d: crate::BoundedDecision| {
             let margin = d.value - self.threshold;
             Prediction {
@@ -317,12 +348,10 @@ impl ReachPredictor {
                 margin,
             }
         };
-        let fast = self.fast.decision_bounded(x);
-        if fast.decides(self.threshold) {
+        if let Some(fast) = path(x, false).filter(|d| d.decides(self.threshold)) {
             return (answer(fast), AnswerPath::Fast);
         }
-        let refined = self.fast.decision_refined(x);
-        if refined.decides(self.threshold) {
+        if let Some(refined) = path(x, true).filter(|d| d.decides(self.threshold)) {
             return (answer(refined), AnswerPath::Refined);
         }
         let reference = crate::BoundedDecision {
@@ -330,6 +359,16 @@ impl ReachPredictor {
             error_bound: 0.0,
         };
         (answer(reference), AnswerPath::Reference)
+    }
+
+    /// [`ReachPredictor::predict_certified`] with the fast and the refined paths on
+    /// the given inner loops (for comparing them); `None` where the CPU lacks them.
+    pub fn predict_certified_on(
+        &self,
+        tool_pose: &Pose,
+        backend: Backend,
+    ) -> Option<(Prediction, AnswerPath)> {
+        self.predict_encoded_on(&self.encode_pose(tool_pose), backend)
     }
 
     /// [`FeasibilityPredictor::predict`] and which path answered: the label is

@@ -1,6 +1,9 @@
 //! Model files: round trip, refusal of other versions, and on the committed models
-//! (`assets/models/*-reach.json`) the fast f32 path and the f64 reference path
-//! agreeing on every label of a test set of 5,000 random tool poses.
+//! the fast f32 path and the f64 reference path agreeing on every label of a test
+//! set of 5,000 random tool poses, on every backend the CPU has. The committed
+//! models are read from the workspace's `assets/models/*-reach.json` (outside this
+//! crate: the test skips them where they are absent, e.g. in the packaged crate;
+//! `tests/synthetic_model.rs` checks the same on a model built in code).
 #![allow(clippy::unwrap_used)]
 
 use feasibility_svm::*;
@@ -129,6 +132,11 @@ fn committed_models_fast_and_reference_paths_agree_on_every_label() {
                 "{robot}: {fast} vs {reference}"
             );
             assert_eq!(pred.feasible, p.predict(&pose).feasible);
+            for backend in Backend::ALL {
+                if let Some((other, _)) = p.predict_certified_on(&pose, backend) {
+                    assert_eq!(other.feasible, pred.feasible, "{robot}: {backend:?}");
+                }
+            }
             slow += usize::from(path == AnswerPath::Reference);
             refined += usize::from(path == AnswerPath::Refined);
             feasible += usize::from(reference > 0.0);
