@@ -16,5 +16,6 @@ pub use model::{
     ReachPredictor, TrainingInfo,
 };
 pub use svm::{
-    Backend, BoundedDecision, EXP2_REL_ERROR, FastRbf, LANES, RbfSvm, Scaler, exp2_lanes, exp2_neg_lanes,
+    Backend, BoundedDecision, EXP2_REL_ERROR, FastRbf, LANES, RbfSvm, Scaler, exp2_lanes,
+    exp2_neg_lanes,
 };

@@ -321,7 +321,11 @@ impl ReachPredictor {
 
     /// [`ReachPredictor::predict_encoded`] with the fast and the refined paths on
     /// the given inner loops (for comparing them); `None` where the CPU lacks them.
-    pub fn predict_encoded_on(&self, x: &[f64], backend: Backend) -> Option<(Prediction, AnswerPath)> {
+    pub fn predict_encoded_on(
+        &self,
+        x: &[f64],
+        backend: Backend,
+    ) -> Option<(Prediction, AnswerPath)> {
         backend.is_available().then(|| {
             self.certify(x, |x, refined| {
                 if refined {

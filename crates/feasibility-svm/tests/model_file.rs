@@ -117,6 +117,13 @@ fn committed_models_fast_and_reference_paths_agree_on_every_label() {
         };
         let p = ReachPredictor::from_json(&text).unwrap();
         assert_eq!(p.model().robot, robot);
+        let fast = FastRbf::new(&p.model().svm().unwrap(), &p.model().scaler).unwrap();
+        eprintln!(
+            "{robot}: {} support vectors in {} clusters, {} blocks of {LANES}",
+            p.n_sv(),
+            fast.clusters(),
+            fast.blocks()
+        );
         let mut state = 42;
         let (mut feasible, mut worst, mut slow, mut refined) = (0, 0.0f64, 0, 0);
         for _ in 0..5000 {

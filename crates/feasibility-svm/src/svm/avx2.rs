@@ -1,18 +1,18 @@
-//! The inner loops written with AVX2 + FMA instructions (x86-64-v3, through pulp's
-//! safe wrappers): fused multiply-adds for the exponent, the polynomial and the
-//! sums, and `2^n` put into the exponent bits by one shift and one integer add
-//! (the magic-number rounding leaves `n` in the low bits). The compiler does not
-//! fuse the portable loops' multiply-adds by itself. Fused operations round less,
-//! so the error bounds of [`super::FastRbf`] hold for both.
+//! The inner loops for AVX2 + FMA (x86-64-v3), run inside pulp's target-feature
+//! function for [`V3`]: the fast path is the portable lane loops with every
+//! multiply-add fused (`mul_add`, one instruction there; the compiler does not fuse
+//! the plain loops' products and sums by itself), 32 lanes a statement, so four
+//! independent vectors per step; `2^n` goes into the exponent bits by a shift and
+//! an integer add. The refined path is written with the intrinsics (pulp's safe
+//! wrappers), in f64 lanes. Fused operations round less, so the error bounds of
+//! [`super::FastRbf`] hold for both.
 
 use super::LANES;
 use super::exp2::EXP2_C;
-use super::portable::{GroupKernel, group_sums, refined_sums};
+use super::portable::{GroupKernel, lane_loops, refined_sums};
 use pulp::x86::V3;
-use std::arch::x86_64::{__m256, __m256d};
+use std::arch::x86_64::__m256d;
 
-/// Vectors of 8 f32 lanes in a block of [`LANES`].
-const VECS: usize = LANES / 8;
 /// Vectors of 4 f64 lanes in a block of [`LANES`].
 const VECS64: usize = LANES / 4;
 
@@ -29,7 +29,7 @@ pub(super) struct Kernel(pub(super) V3);
 impl GroupKernel for Kernel {
     #[inline(always)]
     fn sums(self, sv: &[f32], coef: &[f32], u2: &[f32]) -> [f32; LANES] {
-        by_dim!(u2.len(), sums(self.0, sv, coef, u2), group_sums(sv, coef, u2))
+        lane_loops::<true>(sv, coef, u2)
     }
 
     #[inline(always)]
@@ -42,30 +42,10 @@ impl GroupKernel for Kernel {
     }
 }
 
-/// `2^t` lane by lane for `-125 <= t <= 126`: `k = t + 1.5 2^23` rounds `t` to the
-/// integer `n` (kept in k's low mantissa bits), `f = t - n` (exact), the fast path's
-/// polynomial for `2^f` by fused multiply-adds, and `n` added to the exponent
-/// field (`k << 23` is `n << 23`: the rest shifts out).
-#[inline(always)]
-pub(super) fn exp2(simd: V3, t: __m256) -> __m256 {
-    const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23
-    let (a, f, i) = (simd.avx, simd.fma, simd.avx2);
-    let k = a._mm256_add_ps(t, a._mm256_set1_ps(MAGIC));
-    let n = a._mm256_sub_ps(k, a._mm256_set1_ps(MAGIC));
-    let r = a._mm256_sub_ps(t, n);
-    let mut p = a._mm256_set1_ps(EXP2_C[5]);
-    for c in EXP2_C[..5].iter().rev() {
-        p = f._mm256_fmadd_ps(p, r, a._mm256_set1_ps(*c));
-    }
-    let bits = i._mm256_add_epi32(
-        a._mm256_castps_si256(p),
-        i._mm256_slli_epi32::<23>(a._mm256_castps_si256(k)),
-    );
-    a._mm256_castsi256_ps(bits)
-}
-
-/// [`exp2`] in f64 lanes: `t` clamped at -125 (as the portable loops do), the same
-/// polynomial (its f32 coefficients) evaluated in f64, `n` by `1.5 2^52`.
+/// `2^t` in f64 lanes: `t` clamped at -125 (as the portable loops do), the fast
+/// path's polynomial (its f32 coefficients) evaluated in f64 by fused multiply-adds,
+/// and `n = round(t)` (by `1.5 2^52`, which leaves it in the low mantissa bits)
+/// added to the exponent field (`k << 52` is `n << 52`: the rest shifts out).
 #[inline(always)]
 pub(super) fn exp2_64(simd: V3, t: __m256d) -> __m256d {
     const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
@@ -85,35 +65,17 @@ pub(super) fn exp2_64(simd: V3, t: __m256d) -> __m256d {
     a._mm256_castsi256_pd(bits)
 }
 
-/// [`group_sums`] for inputs of `D` columns: per block the four vectors' exponents
-/// side by side (independent chains for the out-of-order core).
-#[inline(always)]
-fn sums<const D: usize>(simd: V3, sv: &[f32], coef: &[f32], u2: &[f32]) -> [f32; LANES] {
-    let (a, f) = (simd.avx, simd.fma);
-    let ub: [__m256; D] = std::array::from_fn(|k| a._mm256_set1_ps(u2[k]));
-    let mut acc = [a._mm256_setzero_ps(); VECS];
-    let (rows, _) = sv.as_chunks::<8>();
-    let (coefs, _) = coef.as_chunks::<8>();
-    for (block, c) in rows.chunks_exact(D * VECS).zip(coefs.chunks_exact(VECS)) {
-        let mut t: [__m256; VECS] = std::array::from_fn(|v| a._mm256_mul_ps(pulp::cast(block[v]), ub[0]));
-        for k in 1..D {
-            for v in 0..VECS {
-                t[v] = f._mm256_fmadd_ps(pulp::cast(block[k * VECS + v]), ub[k], t[v]);
-            }
-        }
-        for v in 0..VECS {
-            acc[v] = f._mm256_fmadd_ps(pulp::cast(c[v]), exp2(simd, t[v]), acc[v]);
-        }
-    }
-    let out: [[f32; 8]; VECS] = acc.map(pulp::cast);
-    std::array::from_fn(|l| out[l / 8][l % 8])
-}
-
 /// [`refined_sums`] for inputs of `D` columns, with the exponential in f64
 /// ([`exp2_64`]: the exponent is not rounded to f32, so the refined path's bound,
 /// which counts that rounding, holds with room).
 #[inline(always)]
-fn refined<const D: usize>(simd: V3, sv64: &[f64], coef64: &[f64], zz: f64, z2: &[f64]) -> [f64; 3] {
+fn refined<const D: usize>(
+    simd: V3,
+    sv64: &[f64],
+    coef64: &[f64],
+    zz: f64,
+    z2: &[f64],
+) -> [f64; 3] {
     let (a, f) = (simd.avx, simd.fma);
     let zzv = a._mm256_set1_pd(zz);
     let zb: [__m256d; D] = std::array::from_fn(|k| a._mm256_set1_pd(z2[k]));
@@ -122,7 +84,10 @@ fn refined<const D: usize>(simd: V3, sv64: &[f64], coef64: &[f64], zz: f64, z2: 
     let (mut total, mut abs_total, mut abs_t) = (zero, zero, zero);
     let (rows, _) = sv64.as_chunks::<4>();
     let (coefs, _) = coef64.as_chunks::<4>();
-    for (block, c) in rows.chunks_exact((D + 1) * VECS64).zip(coefs.chunks_exact(VECS64)) {
+    for (block, c) in rows
+        .chunks_exact((D + 1) * VECS64)
+        .zip(coefs.chunks_exact(VECS64))
+    {
         for q in 0..VECS64 {
             let mut t = a._mm256_sub_pd(pulp::cast(block[D * VECS64 + q]), zzv);
             for k in 0..D {

@@ -28,7 +28,11 @@ pub(super) struct Kernel(pub(super) V4);
 impl GroupKernel for Kernel {
     #[inline(always)]
     fn sums(self, sv: &[f32], coef: &[f32], u2: &[f32]) -> [f32; LANES] {
-        by_dim!(u2.len(), sums(self.0, sv, coef, u2), group_sums(sv, coef, u2))
+        by_dim!(
+            u2.len(),
+            sums(self.0, sv, coef, u2),
+            group_sums(sv, coef, u2)
+        )
     }
 
     #[inline(always)]
@@ -79,7 +83,10 @@ fn sums<const D: usize>(simd: V4, sv: &[f32], coef: &[f32], u2: &[f32]) -> [f32;
     let mut acc = [f._mm512_setzero_ps(); HALVES];
     let (rows, _) = sv.as_chunks::<16>();
     let (coefs, _) = coef.as_chunks::<16>();
-    for (block, c) in rows.chunks_exact(D * HALVES).zip(coefs.chunks_exact(HALVES)) {
+    for (block, c) in rows
+        .chunks_exact(D * HALVES)
+        .zip(coefs.chunks_exact(HALVES))
+    {
         let mut t: [__m512; HALVES] =
             std::array::from_fn(|h| f._mm512_mul_ps(pulp::cast(block[h]), ub[0]));
         for k in 1..D {
@@ -99,7 +106,13 @@ fn sums<const D: usize>(simd: V4, sv: &[f32], coef: &[f32], u2: &[f32]) -> [f32;
 /// ([`exp2_64`]: the exponent is not rounded to f32, so the refined path's bound,
 /// which counts that rounding, holds with room).
 #[inline(always)]
-fn refined<const D: usize>(simd: V4, sv64: &[f64], coef64: &[f64], zz: f64, z2: &[f64]) -> [f64; 3] {
+fn refined<const D: usize>(
+    simd: V4,
+    sv64: &[f64],
+    coef64: &[f64],
+    zz: f64,
+    z2: &[f64],
+) -> [f64; 3] {
     let f = simd.avx512f;
     let zzv = f._mm512_set1_pd(zz);
     let zb: [__m512d; D] = std::array::from_fn(|k| f._mm512_set1_pd(z2[k]));
@@ -107,7 +120,10 @@ fn refined<const D: usize>(simd: V4, sv64: &[f64], coef64: &[f64], zz: f64, z2: 
     let (mut total, mut abs_total, mut abs_t) = (zero, zero, zero);
     let (rows, _) = sv64.as_chunks::<8>();
     let (coefs, _) = coef64.as_chunks::<8>();
-    for (block, c) in rows.chunks_exact((D + 1) * QUARTERS).zip(coefs.chunks_exact(QUARTERS)) {
+    for (block, c) in rows
+        .chunks_exact((D + 1) * QUARTERS)
+        .zip(coefs.chunks_exact(QUARTERS))
+    {
         for q in 0..QUARTERS {
             let mut t = f._mm512_sub_pd(pulp::cast(block[D * QUARTERS + q]), zzv);
             for k in 0..D {

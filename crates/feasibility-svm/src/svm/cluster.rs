@@ -2,9 +2,9 @@
 
 use super::LANES;
 
-/// Most support vectors in one cluster (8 blocks of [`LANES`]): the f32 lane sums
+/// Most support vectors in one cluster (16 blocks of [`LANES`]): the f32 lane sums
 /// of a cluster round with the number of blocks in it.
-pub(super) const MAX_CLUSTER: usize = 8 * LANES;
+pub(super) const MAX_CLUSTER: usize = 16 * LANES;
 
 /// Largest radius of a cluster (about its centroid, in the kernel's units `z'`):
 /// keeps the folded coefficients `coef 2^(-|d|^2)` far from f32's underflow and the
@@ -24,7 +24,13 @@ pub(super) fn centroid(pts: &[Vec<f64>], idx: &[usize], dim: usize) -> (Vec<f64>
     c.iter_mut().for_each(|ck| *ck /= n);
     let r2 = idx
         .iter()
-        .map(|&i| pts[i].iter().zip(&c).map(|(a, b)| (a - b) * (a - b)).sum::<f64>())
+        .map(|&i| {
+            pts[i]
+                .iter()
+                .zip(&c)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+        })
         .fold(0.0, f64::max);
     (c, r2.sqrt())
 }
@@ -45,14 +51,18 @@ pub(super) fn bisect(pts: &[Vec<f64>], mut idx: Vec<usize>, dim: usize, out: &mu
         return;
     }
     let spread = |k: usize| {
-        let (lo, hi) = idx.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| {
-            (lo.min(pts[i][k]), hi.max(pts[i][k]))
-        });
+        let (lo, hi) = idx
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| {
+                (lo.min(pts[i][k]), hi.max(pts[i][k]))
+            });
         hi - lo
     };
     let widest = (0..dim)
         .map(|k| (k, spread(k)))
-        .fold((0, f64::NEG_INFINITY), |best, (k, s)| if s > best.1 { (k, s) } else { best });
+        .fold((0, f64::NEG_INFINITY), |best, (k, s)| {
+            if s > best.1 { (k, s) } else { best }
+        });
     let k = widest.0;
     idx.sort_by(|&a, &b| pts[a][k].total_cmp(&pts[b][k]).then(a.cmp(&b)));
     let half = if n > LANES {

@@ -36,6 +36,9 @@ struct Cluster {
     d_err: f64,
     /// `sum |coef_i|` (f64) of its support vectors.
     l1: f64,
+    /// `gamma_(blocks + 2)`: the folded coefficients' rounding, the products and
+    /// the f32 lane sums.
+    g_acc: f64,
 }
 
 /// The fast f32 path: scaler, `gamma` and support vectors folded together, grouped
@@ -46,7 +49,7 @@ struct Cluster {
 /// With `z' = sqrt(gamma log2 e) (x - mean) / scale` and `s'_i` scaled the same way,
 /// `exp(-gamma |z - s_i|^2) = 2^(-|z' - s'_i|^2)`. Support vectors are split by the
 /// sign of their coefficient, then by halving along the widest coordinate into
-/// clusters of at most 256 of radius at most 3. Relative to a cluster's centre `c`,
+/// clusters of at most 512 of radius at most 3. Relative to a cluster's centre `c`,
 /// with `u = z' - c` and `d_i = s'_i - c` (stored in f32),
 /// `2^(-|u - d_i|^2) = 2^(-|u|^2) 2^(2 u.d_i) 2^(-|d_i|^2)`: the last factor is
 /// folded into the stored f32 coefficient, the first is one f64 factor per cluster,
@@ -152,6 +155,7 @@ impl FastRbf {
                 radius,
                 d_err: U32 * 1.0001 * radius + 1e-15 * (max_norm + radius) + 1e-38,
                 l1,
+                g_acc: gamma_n(end - first + 2),
             });
             first = end;
         }
@@ -165,7 +169,10 @@ impl FastRbf {
             in_scale64: scaler.scale.iter().map(|sc| s / sc).collect(),
             in_mean64: scaler.mean.clone(),
             l1_64: coef64.iter().map(|c| c.abs()).sum(),
-            max_norm64: pts.iter().map(|p| norm(p) * (1.0 + 1e-12)).fold(0.0, f64::max),
+            max_norm64: pts
+                .iter()
+                .map(|p| norm(p) * (1.0 + 1e-12))
+                .fold(0.0, f64::max),
             sv64,
             coef64,
         })
@@ -216,9 +223,7 @@ impl FastRbf {
     /// # Panics
     /// When `x` is shorter than `dim`.
     pub fn decision_bounded_on(&self, x: &[f64], backend: Backend) -> Option<BoundedDecision> {
-        backend
-            .is_available()
-            .then(|| self.run(x, false, backend))
+        backend.is_available().then(|| self.run(x, false, backend))
     }
 
     /// [`FastRbf::decision_bounded`] on the baseline target only (no run-time
@@ -414,11 +419,17 @@ impl FastRbf {
             } else {
                 f64::INFINITY
             };
-            // and the folded coefficient's rounding, the products and the lane sums
-            let f = (1.0 + rel) * (1.0 + gamma_n(c.end - c.first + 2)) - 1.0;
+            // and the folded coefficient's rounding, the products and the lane sums;
+            // relative to the computed sum: f / (1 - f) <= f (1 + 2 f) for f <= 1/2
+            let f = (1.0 + rel) * (1.0 + c.g_acc) - 1.0;
+            let f = if f <= 0.5 {
+                f * (1.0 + 2.0 * f)
+            } else {
+                f64::INFINITY
+            };
             total += v;
             abs_total += v.abs();
-            err += v.abs() * (f / (1.0 - f));
+            err += v.abs() * f;
         }
         // The f64 sums, the factors 2^(-|u|^2) and the reference's own rounding stay
         // far below 1e-9 of the sum; f32 terms near underflow are off by at most

@@ -102,7 +102,12 @@ fn scaler_standardises() {
 fn answers(fast: &FastRbf, x: &[f64]) -> Vec<BoundedDecision> {
     Backend::ALL
         .iter()
-        .flat_map(|&b| [fast.decision_bounded_on(x, b), fast.decision_refined_on(x, b)])
+        .flat_map(|&b| {
+            [
+                fast.decision_bounded_on(x, b),
+                fast.decision_refined_on(x, b),
+            ]
+        })
         .flatten()
         .collect()
 }
@@ -144,7 +149,11 @@ fn fast_path_matches_reference() {
                     "{b:?}: {got} vs {}",
                     other.value
                 );
-                assert!(other.error_bound < 1e-4, "{b:?}: bound {}", other.error_bound);
+                assert!(
+                    other.error_bound < 1e-4,
+                    "{b:?}: bound {}",
+                    other.error_bound
+                );
             }
         }
     }
@@ -277,37 +286,45 @@ fn invalid_models_are_errors() {
     assert!(RbfSvm::new(2, 1.0, vec![0.0, f64::NAN], vec![1.0], 0.0).is_err());
 }
 
-/// The AVX2 kernel's `2^t` (f32 lanes on -125..126, f64 lanes with the clamp at
-/// -125) is as accurate as the portable one. (Skipped on CPUs without AVX2 + FMA.)
-#[cfg(target_arch = "x86_64")]
+/// The fused lane loops' `2^t` (the AVX2 kernel's; f32 lanes on -125..126) and the
+/// AVX2 refined path's (f64 lanes, clamped at -125) are as accurate as the portable
+/// one. (The f64 lanes are skipped on CPUs without AVX2 + FMA.)
 #[test]
-fn avx2_exp2_matches_std() {
-    let Some(simd) = avx2::v3() else {
-        eprintln!("no AVX2 + FMA on this CPU: nothing to check");
-        return;
-    };
-    let (mut worst32, mut worst64) = (0.0f64, 0.0f64);
-    for i in 0..2_000_000 / 8 {
-        let t: [f32; 8] = std::array::from_fn(|l| -125.0 + ((i * 8 + l) as f32) * 1.255e-4);
-        let got: [f32; 8] = pulp::cast(avx2::exp2(simd, pulp::cast(t)));
-        let t64: [f64; 4] =
-            std::array::from_fn(|l| (f64::from(t[2 * l]) - 1e-6).clamp(-125.0, 0.0));
-        let got64: [f64; 4] = pulp::cast(avx2::exp2_64(simd, pulp::cast(t64)));
-        for l in 0..8 {
+fn fused_and_avx2_exp2_match_std() {
+    let mut worst32 = 0.0f64;
+    for i in 0..2_000_000 / LANES {
+        let t: [f32; LANES] = std::array::from_fn(|l| -125.0 + ((i * LANES + l) as f32) * 1.255e-4);
+        let got = exp2::exp2_lanes_impl::<true>(&t);
+        for l in 0..LANES {
             let want = 2f64.powf(f64::from(t[l]));
             worst32 = worst32.max(((f64::from(got[l]) - want) / want).abs());
         }
-        for l in 0..4 {
-            let want = 2f64.powf(t64[l]);
-            worst64 = worst64.max(((got64[l] - want) / want).abs());
-        }
     }
     assert!(worst32 < 3e-7, "f32: worst relative error {worst32}");
-    assert!(worst64 < 1.5e-7, "f64: worst relative error {worst64}");
-    // Far below: clamped at 2^-125 (f64 lanes).
-    let e64: [f64; 4] = pulp::cast(avx2::exp2_64(simd, pulp::cast([-2000.0, -1e300, -126.0, -125.0])));
-    for v in e64 {
-        assert!(v > 0.0 && v < 1e-37, "{v}");
+    #[cfg(target_arch = "x86_64")]
+    {
+        let Some(simd) = avx2::v3() else {
+            eprintln!("no AVX2 + FMA on this CPU: f64 lanes not checked");
+            return;
+        };
+        let mut worst64 = 0.0f64;
+        for i in 0..1_000_000 / 4 {
+            let t64: [f64; 4] = std::array::from_fn(|l| -((i * 4 + l) as f64) * 1.25e-4 - 1e-6);
+            let got64: [f64; 4] = pulp::cast(avx2::exp2_64(simd, pulp::cast(t64)));
+            for l in 0..4 {
+                let want = 2f64.powf(t64[l].max(-125.0));
+                worst64 = worst64.max(((got64[l] - want) / want).abs());
+            }
+        }
+        assert!(worst64 < 1.5e-7, "f64: worst relative error {worst64}");
+        // Far below: clamped at 2^-125.
+        let e64: [f64; 4] = pulp::cast(avx2::exp2_64(
+            simd,
+            pulp::cast([-2000.0, -1e300, -126.0, -125.0]),
+        ));
+        for v in e64 {
+            assert!(v > 0.0 && v < 1e-37, "{v}");
+        }
     }
 }
 
@@ -316,7 +333,12 @@ fn avx2_exp2_matches_std() {
 #[test]
 fn clusters_partition_and_respect_their_limits() {
     let mut state = 3u64;
-    for (n, dim, spread) in [(1000usize, 7usize, 1.0), (300, 3, 8.0), (40, 1, 30.0), (5, 2, 0.0)] {
+    for (n, dim, spread) in [
+        (1000usize, 7usize, 1.0),
+        (300, 3, 8.0),
+        (40, 1, 30.0),
+        (5, 2, 0.0),
+    ] {
         let pts: Vec<Vec<f64>> = (0..n)
             .map(|_| (0..dim).map(|_| spread * lcg(&mut state)).collect())
             .collect();
@@ -335,7 +357,14 @@ fn clusters_partition_and_respect_their_limits() {
         assert!(seen.iter().all(|&s| s));
     }
     // Padding: one partial block per cluster at most.
-    let svm = RbfSvm::new(1, 1.0, (0..100).map(f64::from).collect(), vec![1.0; 100], 0.0).unwrap();
+    let svm = RbfSvm::new(
+        1,
+        1.0,
+        (0..100).map(f64::from).collect(),
+        vec![1.0; 100],
+        0.0,
+    )
+    .unwrap();
     let fast = FastRbf::new(&svm, &Scaler::new(vec![0.0], vec![1.0]).unwrap()).unwrap();
     assert!(fast.blocks() <= 100usize.div_ceil(LANES) + fast.clusters());
 }
@@ -440,7 +469,10 @@ fn bounds_hold_on_adversarial_families() {
     let scaler = Scaler::new(vec![0.0], vec![1.0]).unwrap();
     let queries: Vec<Vec<f64>> = (0..200).map(|i| vec![f64::from(i) * 0.01 - 1.0]).collect();
     let decided = check_family("one support vector", &svm, &scaler, &queries);
-    assert!(decided > 180, "one support vector: {decided} of 200 decided");
+    assert!(
+        decided > 180,
+        "one support vector: {decided} of 200 decided"
+    );
     let svm = RbfSvm::new(2, 1.0, vec![], vec![], 0.5).unwrap();
     let scaler = Scaler::new(vec![0.0; 2], vec![1.0; 2]).unwrap();
     assert_eq!(check_family("empty", &svm, &scaler, &[vec![0.0, 1.0]]), 1);
