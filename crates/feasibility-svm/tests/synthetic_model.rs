@@ -1,8 +1,8 @@
 //! The certified label on a model built in code (no files needed): a reachability
 //! model of the committed models' shape (axis-vector encoding, 7 columns, weighted
 //! azimuth columns, 1,500 support vectors with coefficients up to 2048 that cancel
-//! by four orders of magnitude), on random tool poses: every backend's certified
-//! answer is the f64 reference's label.
+//! by four orders of magnitude, the bias at the median decision value), on random
+//! tool poses: every backend's certified answer is the f64 reference's label.
 #![allow(clippy::unwrap_used)]
 
 use feasibility_svm::*;
@@ -56,7 +56,7 @@ fn synthetic_predictor() -> ReachPredictor {
         support_vectors.push(z);
         coefficients.push(y * c);
     }
-    let file = ModelFile {
+    let mut file = ModelFile {
         format: MODEL_FORMAT.into(),
         format_version: MODEL_FORMAT_VERSION,
         robot: "synthetic".into(),
@@ -67,10 +67,18 @@ fn synthetic_predictor() -> ReachPredictor {
         kernel: Kernel::Rbf { gamma: 0.25 },
         support_vectors,
         coefficients,
-        bias: -150.0,
+        bias: 0.0,
         threshold: 0.0,
         training: TrainingInfo::default(),
     };
+    // The bias at the median decision value of random poses: half of them
+    // feasible, many near the boundary.
+    let p = ReachPredictor::from_model(file.clone()).unwrap();
+    let mut d: Vec<f64> = (0..2001)
+        .map(|_| p.decision_reference(&random_pose(&mut state)))
+        .collect();
+    d.sort_by(f64::total_cmp);
+    file.bias = -d[1000];
     ReachPredictor::from_model(file).unwrap()
 }
 
@@ -94,6 +102,6 @@ fn certified_labels_are_the_references_on_every_backend() {
         }
     }
     eprintln!("{feasible} of 3000 feasible; fast / refined / reference answers: {paths:?}");
-    assert!(feasible > 100 && feasible < 2900, "{feasible} feasible");
+    assert!(feasible > 1000 && feasible < 2000, "{feasible} feasible");
     assert!(paths[0] > 2500, "{paths:?}");
 }

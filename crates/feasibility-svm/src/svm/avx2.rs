@@ -1,18 +1,20 @@
-//! The inner loops for AVX2 + FMA (x86-64-v3), run inside pulp's target-feature
-//! function for [`V3`]: the fast path is the portable lane loops with every
-//! multiply-add fused (`mul_add`, one instruction there; the compiler does not fuse
-//! the plain loops' products and sums by itself), 32 lanes a statement, so four
-//! independent vectors per step; `2^n` goes into the exponent bits by a shift and
-//! an integer add. The refined path is written with the intrinsics (pulp's safe
-//! wrappers), in f64 lanes. Fused operations round less, so the error bounds of
+//! The inner loops written with AVX2 + FMA instructions (x86-64-v3, through pulp's
+//! safe wrappers): fused multiply-adds for the exponent, the polynomial and the
+//! sums, and `2^n` put into the exponent bits (`n` converted to an integer beside
+//! the polynomial, shifted, added). The compiler does not fuse the portable loops'
+//! multiply-adds by itself. Fused operations round less, so the error bounds of
 //! [`super::FastRbf`] hold for both.
 
 use super::LANES;
 use super::exp2::EXP2_C;
-use super::portable::{GroupKernel, lane_loops, refined_sums};
+use super::portable::{GroupKernel, group_sums, refined_sums};
 use pulp::x86::V3;
-use std::arch::x86_64::__m256d;
+use std::arch::x86_64::{__m256, __m256d, _MM_FROUND_NO_EXC, _MM_FROUND_TO_NEAREST_INT};
 
+/// Vectors of 8 f32 lanes in a block of [`LANES`].
+const VECS: usize = LANES / 8;
+/// Blocks whose exponents [`sums`] computes before their `2^t`.
+const STAGE: usize = 16;
 /// Vectors of 4 f64 lanes in a block of [`LANES`].
 const VECS64: usize = LANES / 4;
 
@@ -29,7 +31,11 @@ pub(super) struct Kernel(pub(super) V3);
 impl GroupKernel for Kernel {
     #[inline(always)]
     fn sums(self, sv: &[f32], coef: &[f32], u2: &[f32]) -> [f32; LANES] {
-        lane_loops::<true>(sv, coef, u2)
+        by_dim!(
+            u2.len(),
+            sums(self.0, sv, coef, u2),
+            group_sums(sv, coef, u2)
+        )
     }
 
     #[inline(always)]
@@ -40,6 +46,61 @@ impl GroupKernel for Kernel {
             refined_sums(sv64, coef64, zz, z2)
         )
     }
+}
+
+/// `2^t` lane by lane for `-125 <= t <= 126`: `n = round(t)`, `f = t - n` (exact),
+/// the fast path's polynomial for `2^f` by fused multiply-adds, and `n` (converted
+/// to an integer beside the polynomial) added to the exponent field.
+#[inline(always)]
+pub(super) fn exp2(simd: V3, t: __m256) -> __m256 {
+    let (a, f, i) = (simd.avx, simd.fma, simd.avx2);
+    let n = a._mm256_round_ps::<{ _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC }>(t);
+    let r = a._mm256_sub_ps(t, n);
+    let mut p = a._mm256_set1_ps(EXP2_C[5]);
+    for c in EXP2_C[..5].iter().rev() {
+        p = f._mm256_fmadd_ps(p, r, a._mm256_set1_ps(*c));
+    }
+    let bits = i._mm256_add_epi32(
+        a._mm256_castps_si256(p),
+        i._mm256_slli_epi32::<23>(a._mm256_cvtps_epi32(n)),
+    );
+    a._mm256_castsi256_ps(bits)
+}
+
+/// [`group_sums`] for inputs of `D` columns, in two stages per
+/// [`STAGE`] blocks: the exponents `2 u.d` of every vector into a buffer, then
+/// their `2^t` and the sums. Each stage's loop has short independent chains that
+/// the out-of-order core overlaps; one fused loop is bound by the latency of its
+/// chain (dot product, polynomial, sum).
+#[inline(always)]
+fn sums<const D: usize>(simd: V3, sv: &[f32], coef: &[f32], u2: &[f32]) -> [f32; LANES] {
+    let (a, f) = (simd.avx, simd.fma);
+    let ub: [__m256; D] = std::array::from_fn(|k| a._mm256_set1_ps(u2[k]));
+    let (rows, _) = sv.as_chunks::<8>();
+    let (coefs, _) = coef.as_chunks::<8>();
+    let mut acc = [a._mm256_setzero_ps(); VECS];
+    let mut t = [[a._mm256_setzero_ps(); VECS]; STAGE];
+    for (rows, coefs) in rows
+        .chunks(STAGE * D * VECS)
+        .zip(coefs.chunks(STAGE * VECS))
+    {
+        for (block, t) in rows.chunks_exact(D * VECS).zip(t.iter_mut()) {
+            for v in 0..VECS {
+                let mut x = a._mm256_mul_ps(pulp::cast(block[v]), ub[0]);
+                for k in 1..D {
+                    x = f._mm256_fmadd_ps(pulp::cast(block[k * VECS + v]), ub[k], x);
+                }
+                t[v] = x;
+            }
+        }
+        for (c, t) in coefs.chunks_exact(VECS).zip(&t) {
+            for v in 0..VECS {
+                acc[v] = f._mm256_fmadd_ps(pulp::cast(c[v]), exp2(simd, t[v]), acc[v]);
+            }
+        }
+    }
+    let out: [[f32; 8]; VECS] = acc.map(pulp::cast);
+    std::array::from_fn(|l| out[l / 8][l % 8])
 }
 
 /// `2^t` in f64 lanes: `t` clamped at -125 (as the portable loops do), the fast

@@ -12,6 +12,8 @@ use std::arch::x86_64::{__m512, __m512d, _MM_FROUND_NO_EXC, _MM_FROUND_TO_NEARES
 
 /// Vectors of 16 f32 lanes in a block of [`LANES`].
 const HALVES: usize = LANES / 16;
+/// Blocks whose exponents [`sums`] computes before their `2^t`.
+const STAGE: usize = 16;
 /// Vectors of 8 f64 lanes in a block of [`LANES`].
 const QUARTERS: usize = LANES / 8;
 
@@ -74,28 +76,34 @@ pub(super) fn exp2_64(simd: V4, t: __m512d) -> __m512d {
     f._mm512_scalef_pd(p, n)
 }
 
-/// [`group_sums`] for inputs of `D` columns: per block the two vectors' exponents
-/// side by side.
+/// [`group_sums`] for inputs of `D` columns, in two stages per [`STAGE`] blocks
+/// (as the AVX2 kernel): the exponents `2 u.d` of every vector into a buffer, then
+/// their `2^t` and the sums, so that each stage's short independent chains overlap.
 #[inline(always)]
 fn sums<const D: usize>(simd: V4, sv: &[f32], coef: &[f32], u2: &[f32]) -> [f32; LANES] {
     let f = simd.avx512f;
     let ub: [__m512; D] = std::array::from_fn(|k| f._mm512_set1_ps(u2[k]));
-    let mut acc = [f._mm512_setzero_ps(); HALVES];
     let (rows, _) = sv.as_chunks::<16>();
     let (coefs, _) = coef.as_chunks::<16>();
-    for (block, c) in rows
-        .chunks_exact(D * HALVES)
-        .zip(coefs.chunks_exact(HALVES))
+    let mut acc = [f._mm512_setzero_ps(); HALVES];
+    let mut t = [[f._mm512_setzero_ps(); HALVES]; STAGE];
+    for (rows, coefs) in rows
+        .chunks(STAGE * D * HALVES)
+        .zip(coefs.chunks(STAGE * HALVES))
     {
-        let mut t: [__m512; HALVES] =
-            std::array::from_fn(|h| f._mm512_mul_ps(pulp::cast(block[h]), ub[0]));
-        for k in 1..D {
+        for (block, t) in rows.chunks_exact(D * HALVES).zip(t.iter_mut()) {
             for h in 0..HALVES {
-                t[h] = f._mm512_fmadd_ps(pulp::cast(block[k * HALVES + h]), ub[k], t[h]);
+                let mut x = f._mm512_mul_ps(pulp::cast(block[h]), ub[0]);
+                for k in 1..D {
+                    x = f._mm512_fmadd_ps(pulp::cast(block[k * HALVES + h]), ub[k], x);
+                }
+                t[h] = x;
             }
         }
-        for h in 0..HALVES {
-            acc[h] = f._mm512_fmadd_ps(pulp::cast(c[h]), exp2(simd, t[h]), acc[h]);
+        for (c, t) in coefs.chunks_exact(HALVES).zip(&t) {
+            for h in 0..HALVES {
+                acc[h] = f._mm512_fmadd_ps(pulp::cast(c[h]), exp2(simd, t[h]), acc[h]);
+            }
         }
     }
     let out: [[f32; 16]; HALVES] = acc.map(pulp::cast);

@@ -22,19 +22,6 @@ pub(super) const EXP2_C: [f32; 6] = [
 /// one vector instruction.
 #[inline(always)]
 pub fn exp2_lanes(t: &[f32; LANES]) -> [f32; LANES] {
-    exp2_lanes_impl::<false>(t)
-}
-
-/// `a b + c`: one fused multiply-add with `FUSED` (for targets with FMA
-/// instructions; elsewhere it would be a library call), else a product and a sum.
-#[inline(always)]
-pub(super) fn madd<const FUSED: bool>(a: f32, b: f32, c: f32) -> f32 {
-    if FUSED { a.mul_add(b, c) } else { a * b + c }
-}
-
-/// [`exp2_lanes`], with the polynomial's multiply-adds fused if `FUSED`.
-#[inline(always)]
-pub(super) fn exp2_lanes_impl<const FUSED: bool>(t: &[f32; LANES]) -> [f32; LANES] {
     const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23: adding it rounds to an integer
     let mut c = [0.0f32; LANES];
     let mut k = [0.0f32; LANES];
@@ -51,7 +38,7 @@ pub(super) fn exp2_lanes_impl<const FUSED: bool>(t: &[f32; LANES]) -> [f32; LANE
     let mut p = [EXP2_C[5]; LANES];
     for coef in EXP2_C[..5].iter().rev() {
         for l in 0..LANES {
-            p[l] = madd::<FUSED>(p[l], f[l], *coef);
+            p[l] = p[l] * f[l] + coef;
         }
     }
     let mut out = [0.0f32; LANES];

@@ -2,7 +2,7 @@
 //! caller is compiled for) and the interface of the inner loops.
 
 use super::LANES;
-use super::exp2::{exp2_lanes, exp2_lanes_impl, madd};
+use super::exp2::exp2_lanes;
 
 /// The inner loops of the fast path and of the refined path.
 pub(super) trait GroupKernel: Copy {
@@ -63,17 +63,11 @@ fn as_lanes(s: &[f32]) -> &[f32; LANES] {
 /// coefficients).
 #[inline(always)]
 pub(super) fn group_sums(sv: &[f32], coef: &[f32], u2: &[f32]) -> [f32; LANES] {
-    lane_loops::<false>(sv, coef, u2)
-}
-
-/// [`group_sums`] with every multiply-add fused if `FUSED` (the AVX2 + FMA kernel:
-/// the same lane loops, compiled inside its target features, where `mul_add` is one
-/// instruction).
-#[inline(always)]
-pub(super) fn lane_loops<const FUSED: bool>(sv: &[f32], coef: &[f32], u2: &[f32]) -> [f32; LANES] {
     let stride = u2.len() * LANES;
     let mut acc = [0.0f32; LANES];
     for (block, coef) in sv.chunks_exact(stride).zip(coef.chunks_exact(LANES)) {
+        // (seeded from the first column: starting from zeros, the compiler keeps
+        // the lanes in scalar registers across the column loop)
         let (first, cols) = block.split_at(LANES);
         let mut t = *as_lanes(first);
         for l in 0..LANES {
@@ -82,13 +76,13 @@ pub(super) fn lane_loops<const FUSED: bool>(sv: &[f32], coef: &[f32], u2: &[f32]
         for (col, &uk) in cols.chunks_exact(LANES).zip(&u2[1..]) {
             let col = as_lanes(col);
             for l in 0..LANES {
-                t[l] = madd::<FUSED>(col[l], uk, t[l]);
+                t[l] += col[l] * uk;
             }
         }
-        let e = exp2_lanes_impl::<FUSED>(&t);
+        let e = exp2_lanes(&t);
         let coef = as_lanes(coef);
         for l in 0..LANES {
-            acc[l] = madd::<FUSED>(coef[l], e[l], acc[l]);
+            acc[l] += coef[l] * e[l];
         }
     }
     // (An opaque copy: keeps the lane sums out of the loop's vectorisation,

@@ -38,8 +38,8 @@ fn exp2_matches_std_to_f32_precision() {
     }
 }
 
-/// The AVX-512 kernel's `2^t` (f32 and f64 lanes) is as accurate as the
-/// portable one, and far below 2^-126 gives tiny values, not garbage. (Skipped
+/// The AVX-512 kernel's `2^t` (f32 and f64 lanes, -125..126) is as accurate as
+/// the portable one, and far below 2^-126 gives tiny values, not garbage. (Skipped
 /// on CPUs without AVX-512.)
 #[cfg(target_arch = "x86_64")]
 #[test]
@@ -50,7 +50,7 @@ fn avx512_exp2_matches_std() {
     };
     let (mut worst32, mut worst64) = (0.0f64, 0.0f64);
     for i in 0..2_000_000 / 16 {
-        let t: [f32; 16] = std::array::from_fn(|l| -((i * 16 + l) as f32) * 6.25e-5);
+        let t: [f32; 16] = std::array::from_fn(|l| -125.0 + ((i * 16 + l) as f32) * 1.255e-4);
         let got: [f32; 16] = pulp::cast(avx512::exp2(simd, pulp::cast(t)));
         let t64: [f64; 8] = std::array::from_fn(|l| f64::from(t[2 * l]) - 1e-6);
         let got64: [f64; 8] = pulp::cast(avx512::exp2_64(simd, pulp::cast(t64)));
@@ -286,45 +286,39 @@ fn invalid_models_are_errors() {
     assert!(RbfSvm::new(2, 1.0, vec![0.0, f64::NAN], vec![1.0], 0.0).is_err());
 }
 
-/// The fused lane loops' `2^t` (the AVX2 kernel's; f32 lanes on -125..126) and the
-/// AVX2 refined path's (f64 lanes, clamped at -125) are as accurate as the portable
-/// one. (The f64 lanes are skipped on CPUs without AVX2 + FMA.)
+/// The AVX2 kernel's `2^t` (f32 lanes on -125..126; f64 lanes, clamped at -125)
+/// is as accurate as the portable one. (Skipped on CPUs without AVX2 + FMA.)
+#[cfg(target_arch = "x86_64")]
 #[test]
-fn fused_and_avx2_exp2_match_std() {
-    let mut worst32 = 0.0f64;
-    for i in 0..2_000_000 / LANES {
-        let t: [f32; LANES] = std::array::from_fn(|l| -125.0 + ((i * LANES + l) as f32) * 1.255e-4);
-        let got = exp2::exp2_lanes_impl::<true>(&t);
-        for l in 0..LANES {
+fn avx2_exp2_matches_std() {
+    let Some(simd) = avx2::v3() else {
+        eprintln!("no AVX2 + FMA on this CPU: nothing to check");
+        return;
+    };
+    let (mut worst32, mut worst64) = (0.0f64, 0.0f64);
+    for i in 0..2_000_000 / 8 {
+        let t: [f32; 8] = std::array::from_fn(|l| -125.0 + ((i * 8 + l) as f32) * 1.255e-4);
+        let got: [f32; 8] = pulp::cast(avx2::exp2(simd, pulp::cast(t)));
+        for l in 0..8 {
             let want = 2f64.powf(f64::from(t[l]));
             worst32 = worst32.max(((f64::from(got[l]) - want) / want).abs());
         }
+        let t64: [f64; 4] = std::array::from_fn(|l| -((i * 4 + l) as f64) * 6.25e-5 - 1e-6);
+        let got64: [f64; 4] = pulp::cast(avx2::exp2_64(simd, pulp::cast(t64)));
+        for l in 0..4 {
+            let want = 2f64.powf(t64[l].max(-125.0));
+            worst64 = worst64.max(((got64[l] - want) / want).abs());
+        }
     }
     assert!(worst32 < 3e-7, "f32: worst relative error {worst32}");
-    #[cfg(target_arch = "x86_64")]
-    {
-        let Some(simd) = avx2::v3() else {
-            eprintln!("no AVX2 + FMA on this CPU: f64 lanes not checked");
-            return;
-        };
-        let mut worst64 = 0.0f64;
-        for i in 0..1_000_000 / 4 {
-            let t64: [f64; 4] = std::array::from_fn(|l| -((i * 4 + l) as f64) * 1.25e-4 - 1e-6);
-            let got64: [f64; 4] = pulp::cast(avx2::exp2_64(simd, pulp::cast(t64)));
-            for l in 0..4 {
-                let want = 2f64.powf(t64[l].max(-125.0));
-                worst64 = worst64.max(((got64[l] - want) / want).abs());
-            }
-        }
-        assert!(worst64 < 1.5e-7, "f64: worst relative error {worst64}");
-        // Far below: clamped at 2^-125.
-        let e64: [f64; 4] = pulp::cast(avx2::exp2_64(
-            simd,
-            pulp::cast([-2000.0, -1e300, -126.0, -125.0]),
-        ));
-        for v in e64 {
-            assert!(v > 0.0 && v < 1e-37, "{v}");
-        }
+    assert!(worst64 < 1.5e-7, "f64: worst relative error {worst64}");
+    // Far below: clamped at 2^-125.
+    let e64: [f64; 4] = pulp::cast(avx2::exp2_64(
+        simd,
+        pulp::cast([-2000.0, -1e300, -126.0, -125.0]),
+    ));
+    for v in e64 {
+        assert!(v > 0.0 && v < 1e-37, "{v}");
     }
 }
 
