@@ -4,7 +4,7 @@
 
 use crate::{GridMsg, Transform};
 use serde::Serialize;
-use serde::ser::{SerializeMap, SerializeStruct, Serializer};
+use serde::ser::{SerializeMap, SerializeSeq, SerializeStruct, Serializer};
 use tamp_core::Pose;
 
 /// A Foxglove time (or duration) value.
@@ -147,13 +147,32 @@ pub(crate) struct Cylinder {
     pub color: Color,
 }
 
+/// `foxglove.TriangleListPrimitive`. `colors` and `indices` are written empty (the
+/// official schema requires both): one colour for the whole list, the points taken in
+/// order as triples.
 #[derive(Serialize)]
 pub(crate) struct Triangles {
     pub pose: PoseJson,
     pub points: Vec<Vec3>,
     pub color: Color,
+    pub colors: NoItems,
+    pub indices: NoItems,
 }
 
+/// An always-empty array (`[]`): a field the official schema requires that this crate
+/// never fills.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct NoItems;
+
+impl Serialize for NoItems {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_seq(Some(0))?.end()
+    }
+}
+
+/// `foxglove.SceneEntity` with every field of the official schema; the kinds of
+/// primitive this crate never draws (arrows, lines, texts, models) and the metadata are
+/// empty arrays.
 #[derive(Serialize)]
 pub(crate) struct SceneEntity<'a> {
     pub timestamp: Time,
@@ -161,10 +180,15 @@ pub(crate) struct SceneEntity<'a> {
     pub id: &'a str,
     pub lifetime: Time,
     pub frame_locked: bool,
+    pub metadata: NoItems,
+    pub arrows: NoItems,
     pub cubes: Vec<Cube>,
     pub spheres: Vec<Sphere>,
     pub cylinders: Vec<Cylinder>,
+    pub lines: NoItems,
     pub triangles: Vec<Triangles>,
+    pub texts: NoItems,
+    pub models: NoItems,
 }
 
 #[derive(Serialize)]

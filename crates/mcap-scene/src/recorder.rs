@@ -421,10 +421,15 @@ fn entity_json(e: &Entity, stamp: Time) -> Result<json::SceneEntity<'_>> {
         id: &e.id,
         lifetime: Time { sec: 0, nsec: 0 },
         frame_locked: true,
+        metadata: json::NoItems,
+        arrows: json::NoItems,
         cubes: Vec::new(),
         spheres: Vec::new(),
         cylinders: Vec::new(),
+        lines: json::NoItems,
         triangles: Vec::new(),
+        texts: json::NoItems,
+        models: json::NoItems,
     };
     for (k, p) in e.primitives.iter().enumerate() {
         add_primitive(&mut out, e, k, p)?;
@@ -510,6 +515,8 @@ fn add_primitive(
                 pose: json::pose(&p.pose),
                 points: tris.iter().flat_map(|t| t.map(vertex)).collect(),
                 color,
+                colors: json::NoItems,
+                indices: json::NoItems,
             });
         }
     }
