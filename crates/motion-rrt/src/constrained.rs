@@ -3,7 +3,7 @@
 //! - [`ProjectedRrtConnect`]: RRT-Connect whose samples and extension steps are
 //!   projected onto the manifold by Newton's method (Kingston, Moll and Kavraki 2019,
 //!   OMPL's `ProjectedStateSpace`), for any [`Constraint`].
-//! - [`StripPlanner`]: the wipe along a straight strip for a [`ToolLineConstraint`].
+//! - [`ToolLinePlanner`]: the wipe along a straight strip for a [`ToolLineConstraint`].
 //!   It first follows the line by Cartesian interpolation with damped-least-squares
 //!   continuation from the start configuration (small steps, halved where a step would
 //!   jump in joint space or leave the constraint between two states), and falls back to
@@ -317,7 +317,7 @@ pub enum StripStrategy {
     ProjectedRrt,
 }
 
-/// Parameters of [`StripPlanner`].
+/// Parameters of [`ToolLinePlanner`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct StripConfig {
     /// Tool travel between two consecutive states of the Cartesian strategy (m).
@@ -420,7 +420,7 @@ impl<K: ?Sized + Kinematics> MotionValidator for AlongBounds<'_, K> {
 }
 
 /// The wipe along a straight strip (see the module docs).
-pub struct StripPlanner<K: ?Sized + Kinematics> {
+pub struct ToolLinePlanner<K: ?Sized + Kinematics> {
     constraint: Arc<ToolLineConstraint<K>>,
     limits: Vec<JointLimits>,
     bounds: Vec<(f64, f64)>,
@@ -429,16 +429,16 @@ pub struct StripPlanner<K: ?Sized + Kinematics> {
     scratch: KinScratch,
 }
 
-impl<K: ?Sized + Kinematics> std::fmt::Debug for StripPlanner<K> {
+impl<K: ?Sized + Kinematics> std::fmt::Debug for ToolLinePlanner<K> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("StripPlanner")
+        f.debug_struct("ToolLinePlanner")
             .field("constraint", &self.constraint)
             .field("config", &self.config)
             .finish_non_exhaustive()
     }
 }
 
-impl<K: ?Sized + Kinematics> StripPlanner<K> {
+impl<K: ?Sized + Kinematics> ToolLinePlanner<K> {
     /// A planner for `constraint`, within the model's joint limits.
     pub fn new(constraint: Arc<ToolLineConstraint<K>>, config: StripConfig) -> Result<Self> {
         config.validate()?;
@@ -721,7 +721,7 @@ impl<K: ?Sized + Kinematics> StripPlanner<K> {
     }
 }
 
-impl<K: ?Sized + Kinematics> MotionPlanner for StripPlanner<K> {
+impl<K: ?Sized + Kinematics> MotionPlanner for ToolLinePlanner<K> {
     /// Plans from the start to any goal configuration on the constraint: the Cartesian
     /// strategy toward each goal's tool pose (accepted when it ends within
     /// `max_joint_step` of that goal), then the projection RRT.

@@ -417,7 +417,7 @@ pub(crate) fn track_pose<K: ?Sized + Kinematics>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use tamp_core::testing::TwoLinkArm;
+    use tamp_core::testing::{TwoLinkArm, check_constraint_jacobian};
 
     fn arm_constraint() -> ToolLineConstraint<TwoLinkArm> {
         // Tip of the planar arm on the line y = 0.5 (direction x), tool axis (the tip
@@ -440,25 +440,8 @@ mod tests {
     fn jacobian_matches_finite_differences() {
         let c = arm_constraint();
         let q = [0.4, 0.9];
-        let mut j = DMatrix::zeros(4, 2);
-        c.jacobian(&q, &mut j);
-        let h = 1e-6;
-        for col in 0..2 {
-            let (mut qp, mut qm) = (q, q);
-            qp[col] += h;
-            qm[col] -= h;
-            let (mut fp, mut fm) = ([0.0; 4], [0.0; 4]);
-            c.residual(&qp, &mut fp);
-            c.residual(&qm, &mut fm);
-            for row in 0..4 {
-                let fd = (fp[row] - fm[row]) / (2.0 * h);
-                assert!(
-                    (fd - j[(row, col)]).abs() < 1e-7,
-                    "({row},{col}) {fd} vs {}",
-                    j[(row, col)]
-                );
-            }
-        }
+        let worst = check_constraint_jacobian(&c, &q, 1e-6).expect("sizes and values");
+        assert!(worst < 1e-7, "largest Jacobian error {worst:e}");
     }
 
     #[test]
@@ -477,25 +460,8 @@ mod tests {
         )
         .expect("valid");
         let q = [0.7, -1.2];
-        let mut j = DMatrix::zeros(4, 2);
-        c.jacobian(&q, &mut j);
-        let h = 1e-6;
-        for col in 0..2 {
-            let (mut qp, mut qm) = (q, q);
-            qp[col] += h;
-            qm[col] -= h;
-            let (mut fp, mut fm) = ([0.0; 4], [0.0; 4]);
-            c.residual(&qp, &mut fp);
-            c.residual(&qm, &mut fm);
-            for row in 0..4 {
-                let fd = (fp[row] - fm[row]) / (2.0 * h);
-                assert!(
-                    (fd - j[(row, col)]).abs() < 1e-6,
-                    "({row},{col}) {fd} vs {}",
-                    j[(row, col)]
-                );
-            }
-        }
+        let worst = check_constraint_jacobian(&c, &q, 1e-6).expect("sizes and values");
+        assert!(worst < 1e-6, "largest Jacobian error {worst:e}");
     }
 
     #[test]

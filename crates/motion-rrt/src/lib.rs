@@ -10,7 +10,7 @@ pub mod timing;
 mod tree;
 
 pub use constrained::{
-    ProjectedRrtConfig, ProjectedRrtConnect, StripConfig, StripPlan, StripPlanner, StripStrategy,
+    ProjectedRrtConfig, ProjectedRrtConnect, StripConfig, StripPlan, StripStrategy, ToolLinePlanner,
 };
 pub use constraint::{ProjectScratch, ToolLineConstraint, project};
 pub use error::{Error, Result};

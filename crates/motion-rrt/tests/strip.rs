@@ -1,7 +1,7 @@
 //! The constrained wipe on a 6-DoF arm double: 100 seeded strips, every state on the
 //! constraint, every segment valid, the strip followed from its start to its end.
 
-use motion_rrt::{StripConfig, StripPlanner, StripStrategy, ToolLineConstraint};
+use motion_rrt::{StripConfig, StripStrategy, ToolLineConstraint, ToolLinePlanner};
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
@@ -68,7 +68,7 @@ impl MotionValidator for ArmWorld {
 }
 
 struct StripCase {
-    planner: StripPlanner<SerialArm>,
+    planner: ToolLinePlanner<SerialArm>,
     start: Vec<f64>,
     end: Vector3<f64>,
 }
@@ -92,7 +92,7 @@ fn strip_case(rng: &mut Pcg64, config: StripConfig) -> StripCase {
         0.01,
     )
     .expect("valid constraint");
-    let mut planner = StripPlanner::new(Arc::new(c), config).expect("valid config");
+    let mut planner = ToolLinePlanner::new(Arc::new(c), config).expect("valid config");
     let yaw = (uniform01(rng) - 0.5) * 0.6;
     let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
         * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);

@@ -3,7 +3,7 @@
 
 use motion_rrt::timing::{cruise, limit_usage, max_residual, min_jerk};
 use motion_rrt::{
-    Curve, StripConfig, StripPlanner, TimingConfig, ToolLineConstraint, parameterize,
+    Curve, StripConfig, TimingConfig, ToolLineConstraint, ToolLinePlanner, parameterize,
     wipe_trajectory,
 };
 use nalgebra::{UnitQuaternion, Vector3};
@@ -178,7 +178,7 @@ fn the_wipe_moves_the_tool_at_constant_speed_on_the_constraint() {
         )
         .expect("valid"),
     );
-    let mut planner = StripPlanner::new(c.clone(), StripConfig::default()).expect("ok");
+    let mut planner = ToolLinePlanner::new(c.clone(), StripConfig::default()).expect("ok");
     let rot = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
     let start = planner
         .reach(

@@ -9,7 +9,7 @@
 use geom_gjk::RobotCollider;
 use kin_urdf::{IkConfig, IkSolver, RobotModel};
 use motion_rrt::{
-    RrtConnect, SimplifyConfig, StripConfig, StripPlanner, TimingConfig, ToolLineConstraint,
+    RrtConnect, SimplifyConfig, StripConfig, TimingConfig, ToolLineConstraint, ToolLinePlanner,
     free_trajectory, path_length, simplify, wipe_trajectory,
 };
 use nalgebra::{UnitQuaternion, Vector3};
@@ -127,7 +127,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         1e-4,
         0.01,
     )?);
-    let mut strip_planner = StripPlanner::new(Arc::clone(&constraint), StripConfig::default())?;
+    let mut strip_planner = ToolLinePlanner::new(Arc::clone(&constraint), StripConfig::default())?;
     let t0 = Instant::now();
     let wipe = strip_planner.plan(
         &q_start,

@@ -1,6 +1,6 @@
 //! The task planner's view of the test bed's geometry: a collision world per task
 //! state and arm (geom-gjk), the rules behind [`TaskGeometry`], and the strip planner
-//! behind [`StripPlanner`] (motion-rrt's constrained planner).
+//! behind [`StripPlanner`] (motion-rrt's [`ToolLinePlanner`]).
 
 use super::bed::*;
 use anyhow::{Context, Result};
@@ -9,7 +9,7 @@ use geom_gjk::{
     SweptBox, TaskRules,
 };
 use kin_urdf::RobotModel;
-use motion_rrt::{StripConfig, StripPlanner as LinePlanner, ToolLineConstraint};
+use motion_rrt::{StripConfig, ToolLineConstraint, ToolLinePlanner};
 use nalgebra::Vector3;
 use std::sync::Arc;
 use tamp_core::planning::{MotionCheck, MotionValidator, PlanError, StateValidator, Termination};
@@ -574,7 +574,7 @@ impl StripPlanner for StripAdapter {
         )
         .map_err(bad)?;
         let mut planner =
-            LinePlanner::new(Arc::new(constraint), self.config.clone()).map_err(bad)?;
+            ToolLinePlanner::new(Arc::new(constraint), self.config.clone()).map_err(bad)?;
         planner
             .plan(q_start, &e.translation.vector, validator, termination, rng)
             .map(|p| p.path)

@@ -7,7 +7,7 @@
 
 use geom_gjk::RobotCollider;
 use kin_urdf::{IkConfig, IkSolver, RobotModel};
-use motion_rrt::{StripConfig, StripPlanner, ToolLineConstraint};
+use motion_rrt::{StripConfig, ToolLineConstraint, ToolLinePlanner};
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
@@ -102,7 +102,8 @@ fn indy7_wipes_hundred_seeded_testbed_strips() {
             .map(|s| s.q)
             .find(|q| checker.is_valid(q))
             .unwrap_or_else(|| panic!("strip {i}: no valid IK at the start"));
-        let mut planner = StripPlanner::new(Arc::new(c), StripConfig::default()).expect("planner");
+        let mut planner =
+            ToolLinePlanner::new(Arc::new(c), StripConfig::default()).expect("planner");
         let term = Termination::timeout(Duration::from_secs(2));
         let t0 = Instant::now();
         let plan = planner.plan(&start, &b.coords, &checker, &term, &mut rng);

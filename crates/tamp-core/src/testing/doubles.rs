@@ -238,6 +238,9 @@ impl StateValidator for DiscWorld {
 
 impl MotionValidator for DiscWorld {
     fn check_motion(&self, a: &[f64], b: &[f64]) -> MotionCheck {
+        if a.len() != self.dof || b.len() != self.dof {
+            return MotionCheck::Invalid { last_valid: 0.0 };
+        }
         let d = a
             .iter()
             .zip(b)

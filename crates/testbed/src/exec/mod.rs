@@ -405,12 +405,24 @@ impl<'a> Executor<'a> {
                 Transition::Wipe { strip, .. } => {
                     let mut k = 0;
                     while k < segs.len() {
-                        if let SegmentKind::Approach { .. } = segs[k].kind {
+                        if let SegmentKind::Approach { strip: s } = segs[k].kind {
                             let (a, w, r) = (
                                 &segs[k],
                                 segs.get(k + 1).context("an approach without its wipe")?,
                                 segs.get(k + 2).context("a wipe without its retreat")?,
                             );
+                            if s != *strip
+                                || w.kind != (SegmentKind::Wipe { strip: s })
+                                || r.kind != (SegmentKind::Retreat { strip: s })
+                            {
+                                bail!(
+                                    "the wipe of strip {strip} is not approach, wipe and retreat \
+                                     of that strip: {:?}, {:?}, {:?}",
+                                    a.kind,
+                                    w.kind,
+                                    r.kind
+                                );
+                            }
                             self.wipe(*strip, a, w, r)?;
                             k += 3;
                         } else {
