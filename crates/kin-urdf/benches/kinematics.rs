@@ -1,4 +1,4 @@
-//! Criterion benches on the Panda (assets/robots/panda/panda.urdf): FK of all links,
+//! Criterion benches on the Panda (tests/fixtures/robots/panda/panda.urdf, a copy of assets/robots/panda): FK of all links,
 //! the TCP Jacobian, RNEA, CRBA, forward dynamics, and IK (fingers locked, 7 dof).
 //!
 //! `cargo bench -p kin-urdf`. Before the criterion groups the IK per-solve median over
@@ -17,8 +17,8 @@ use tamp_core::{Dynamics, InverseKinematics, Kinematics, Pose};
 
 fn panda() -> RobotModel {
     let path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/robots/panda/panda.urdf");
-    RobotModel::from_urdf_file(&path).expect("assets/robots/panda/panda.urdf loads")
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/robots/panda/panda.urdf");
+    RobotModel::from_urdf_file(&path).expect("the Panda fixture loads")
 }
 
 fn random_q(m: &RobotModel, rng: &mut Pcg64) -> Vec<f64> {

@@ -19,7 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .transpose()?
         .unwrap_or(1_000_000);
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../assets/robots/panda/panda.urdf");
+        .join("tests/fixtures/robots/panda/panda.urdf");
     let full = RobotModel::from_urdf_file(path)?;
     let arm =
         full.with_locked_joints(&[("panda_finger_joint1", 0.04), ("panda_finger_joint2", 0.04)])?;

@@ -23,7 +23,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let default_urdf = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../assets/robots/panda/panda.urdf"
+        "/tests/fixtures/robots/panda/panda.urdf"
     );
     let urdf = args.first().map_or(default_urdf, String::as_str);
     let tool = args.get(1).map_or("panda_hand_tcp", String::as_str);

@@ -10,7 +10,7 @@ use tamp_core::{InverseKinematics, Kinematics};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../assets/robots/panda/panda.urdf");
+        .join("tests/fixtures/robots/panda/panda.urdf");
     let arm = RobotModel::from_urdf_file(path)?
         .with_locked_joints(&[("panda_finger_joint1", 0.04), ("panda_finger_joint2", 0.04)])?;
     let tcp = arm.link_id("panda_hand_tcp")?;

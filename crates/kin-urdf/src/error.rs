@@ -163,6 +163,30 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A mesh file that cannot be read or parsed.
+    #[error("mesh `{path}`: {message}")]
+    Mesh {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// A mesh collision element that could not be used, with
+    /// [`crate::LoadOptions::strict_meshes`] set.
+    #[error("{0}")]
+    MeshUnusable(Box<crate::LoadWarning>),
+    /// An SRDF that is not well-formed XML or not a valid SRDF.
+    #[error("SRDF{}{}: line {line}, column {column}: {message}", if path.is_some() { " " } else { "" }, path.as_ref().map(|p| format!("`{}`", p.display())).unwrap_or_default())]
+    Srdf {
+        /// The file, when read from one.
+        path: Option<PathBuf>,
+        /// Line (from 1).
+        line: u32,
+        /// Column (from 1).
+        column: u32,
+        /// What is wrong, naming the element.
+        message: String,
+    },
     /// An error of the tamp-core traits (dimensions, non-finite input).
     #[error(transparent)]
     Core(#[from] tamp_core::Error),

@@ -2,10 +2,13 @@
 //! order from the root (children in file order), one joint per non-root link, every
 //! number checked finite, every inertia checked physical.
 
-use crate::{Error, Result, Warning};
+use crate::mesh::{self, HullError, MeshFormat};
+use crate::package::{Resolved, Resolver};
+use crate::report::{LoadOptions, LoadReport, LoadWarning, MeshMode, WarningKind};
+use crate::{Error, Result};
 use nalgebra::{Matrix3, Translation3, UnitQuaternion, Vector3};
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use tamp_core::{JointLimits, Pose, Shape};
 
 /// The kind of a joint as modelled here.
@@ -82,7 +85,7 @@ pub(crate) struct Description {
     /// `joints[i]` is the joint into link `i` (`None` for the root).
     pub joints: Vec<Option<JointDesc>>,
     pub mimics: Vec<MimicJoint>,
-    pub warnings: Vec<Warning>,
+    pub report: LoadReport,
 }
 
 fn finite3(v: &[f64; 3], location: impl FnOnce() -> String) -> Result<Vector3<f64>> {
@@ -152,12 +155,184 @@ pub(crate) fn check_inertia(link: &str, mass: f64, inertia: &Matrix3<f64>) -> Re
     Ok(())
 }
 
-fn geometry_shape(
+/// Per-load state for mesh collision elements: options, package look-ups, and the
+/// shapes made from each (file, scale) so that a mesh used twice is read once.
+pub(crate) struct MeshCtx<'a> {
+    opts: &'a LoadOptions,
+    resolver: Resolver<'a>,
+    base_dir: Option<&'a Path>,
+    cache: HashMap<(PathBuf, [u64; 3]), (Vec<Shape>, Vec<WarningKind>)>,
+    report: LoadReport,
+}
+
+impl<'a> MeshCtx<'a> {
+    pub(crate) fn new(
+        opts: &'a LoadOptions,
+        package_path: &'a crate::PackagePath,
+        base_dir: Option<&'a Path>,
+    ) -> Self {
+        Self {
+            opts,
+            resolver: Resolver::new(package_path),
+            base_dir,
+            cache: HashMap::new(),
+            report: LoadReport::default(),
+        }
+    }
+
+    fn warn(&mut self, link: &str, collision: usize, kind: WarningKind) -> Result<()> {
+        let w = LoadWarning {
+            link: link.to_owned(),
+            collision,
+            kind,
+        };
+        if self.opts.strict_meshes && w.is_skip() {
+            return Err(Error::MeshUnusable(Box::new(w)));
+        }
+        self.report.warnings.push(w);
+        Ok(())
+    }
+
+    /// The shapes of one `<mesh>` element (empty when it is skipped; the report says why).
+    fn mesh(
+        &mut self,
+        link: &str,
+        collision: usize,
+        filename: &str,
+        scale: &Vector3<f64>,
+    ) -> Result<Vec<Shape>> {
+        if self.opts.mesh_mode == MeshMode::Skip {
+            self.warn(
+                link,
+                collision,
+                WarningKind::MeshSkipped {
+                    filename: filename.to_owned(),
+                },
+            )?;
+            return Ok(Vec::new());
+        }
+        let file = match self.resolver.resolve(filename, self.base_dir) {
+            Resolved::Found(p) => p,
+            Resolved::NotFound { searched, note } => {
+                self.warn(
+                    link,
+                    collision,
+                    WarningKind::MeshNotFound {
+                        filename: filename.to_owned(),
+                        searched,
+                        note,
+                    },
+                )?;
+                return Ok(Vec::new());
+            }
+            Resolved::UnsupportedScheme(_) => {
+                self.warn(
+                    link,
+                    collision,
+                    WarningKind::UnsupportedScheme {
+                        filename: filename.to_owned(),
+                    },
+                )?;
+                return Ok(Vec::new());
+            }
+        };
+        let Some(format) = MeshFormat::from_path(&file) else {
+            self.warn(
+                link,
+                collision,
+                WarningKind::UnsupportedFormat {
+                    filename: filename.to_owned(),
+                    file,
+                },
+            )?;
+            return Ok(Vec::new());
+        };
+        let key = (file.clone(), scale.map(f64::to_bits).into());
+        if !self.cache.contains_key(&key) {
+            let made = self.convert(&file, format, scale)?;
+            self.cache.insert(key.clone(), made);
+        }
+        let (shapes, kinds) = self.cache[&key].clone();
+        for k in kinds {
+            self.warn(link, collision, k)?;
+        }
+        Ok(shapes)
+    }
+
+    /// Reads and converts one mesh file: the shapes and what to report.
+    fn convert(
+        &self,
+        file: &Path,
+        format: MeshFormat,
+        scale: &Vector3<f64>,
+    ) -> Result<(Vec<Shape>, Vec<WarningKind>)> {
+        let m = mesh::read_mesh(file)?;
+        let mut kinds: Vec<WarningKind> = m
+            .notes
+            .iter()
+            .map(|n| WarningKind::MeshNote {
+                file: file.to_owned(),
+                message: n.clone(),
+            })
+            .collect();
+        let degenerate = |HullError::Degenerate(reason)| WarningKind::DegenerateMesh {
+            file: file.to_owned(),
+            reason,
+        };
+        let shapes = match self.opts.mesh_mode {
+            MeshMode::Decompose(params) => match mesh::decompose(&m, scale, &params) {
+                Ok(parts) => {
+                    kinds.push(WarningKind::MeshDecomposed {
+                        file: file.to_owned(),
+                        parts: parts.len(),
+                        hull_points: parts.iter().map(Vec::len).sum(),
+                        mesh_vertices: m.vertices.len(),
+                        triangles: m.triangles.len(),
+                    });
+                    parts
+                        .into_iter()
+                        .map(|points| Shape::Convex { points })
+                        .collect()
+                }
+                Err(e) => {
+                    kinds.push(degenerate(e));
+                    Vec::new()
+                }
+            },
+            _ => match mesh::hull(&m.vertices, scale) {
+                Ok(h) => {
+                    kinds.push(if h.bounding_box_fallback {
+                        WarningKind::MeshBoundingBox {
+                            file: file.to_owned(),
+                            mesh_vertices: m.vertices.len(),
+                        }
+                    } else {
+                        WarningKind::MeshHull {
+                            file: file.to_owned(),
+                            format,
+                            hull_points: h.points.len(),
+                            mesh_vertices: m.vertices.len(),
+                            triangles: m.triangles.len(),
+                        }
+                    });
+                    vec![Shape::Convex { points: h.points }]
+                }
+                Err(e) => {
+                    kinds.push(degenerate(e));
+                    Vec::new()
+                }
+            },
+        };
+        Ok((shapes, kinds))
+    }
+}
+
+fn geometry_shapes(
     g: &urdf_rs::Geometry,
     link: &str,
-    base_dir: Option<&Path>,
-    warnings: &mut Vec<Warning>,
-) -> Result<Option<Shape>> {
+    collision: usize,
+    ctx: &mut MeshCtx<'_>,
+) -> Result<Vec<Shape>> {
     let bad = |reason: String| Error::InvalidGeometry {
         link: link.to_owned(),
         reason,
@@ -171,7 +346,7 @@ fn geometry_shape(
             Err(bad(format!("{what} = {x} must be positive")))
         }
     };
-    Ok(Some(match g {
+    Ok(vec![match g {
         urdf_rs::Geometry::Box { size } => {
             let s = finite3(size, || loc("box size"))?;
             for (i, x) in s.iter().enumerate() {
@@ -200,31 +375,14 @@ fn geometry_shape(
         urdf_rs::Geometry::Sphere { radius } => Shape::Sphere {
             radius: pos(*radius, "sphere radius")?,
         },
-        urdf_rs::Geometry::Mesh { filename, .. } => {
-            let resolves = resolve_mesh(filename, base_dir);
-            warnings.push(Warning::MeshCollisionSkipped {
-                link: link.to_owned(),
-                filename: filename.clone(),
-                resolves,
-            });
-            return Ok(None);
+        urdf_rs::Geometry::Mesh { filename, scale } => {
+            let scale = match scale {
+                Some(s) => finite3(s, || loc("mesh scale"))?,
+                None => Vector3::repeat(1.0),
+            };
+            return ctx.mesh(link, collision, filename, &scale);
         }
-    }))
-}
-
-/// Whether a mesh path points at an existing file (plain or `file://` paths, relative
-/// to the URDF's folder; `package://` paths are never resolved here).
-fn resolve_mesh(filename: &str, base_dir: Option<&Path>) -> bool {
-    let path = filename.strip_prefix("file://").unwrap_or(filename);
-    if path.contains("://") {
-        return false;
-    }
-    let p = Path::new(path);
-    if p.is_absolute() {
-        p.is_file()
-    } else {
-        base_dir.is_some_and(|d| d.join(p).is_file())
-    }
+    }])
 }
 
 /// Finds a `<joint type="...">` whose type URDF does not define, to turn urdf-rs'
@@ -277,7 +435,11 @@ fn find_unknown_joint_type(xml: &str) -> Option<(String, String)> {
 }
 
 /// Parses and validates URDF text. `base_dir` resolves relative mesh paths.
-pub(crate) fn parse(xml: &str, base_dir: Option<&Path>) -> Result<Description> {
+pub(crate) fn parse(
+    xml: &str,
+    base_dir: Option<&Path>,
+    opts: &LoadOptions,
+) -> Result<Description> {
     let robot = match urdf_rs::read_from_string(xml) {
         Ok(r) => r,
         Err(e) => {
@@ -289,14 +451,15 @@ pub(crate) fn parse(xml: &str, base_dir: Option<&Path>) -> Result<Description> {
             });
         }
     };
-    build(&robot, base_dir)
+    let package_path = opts.effective_package_path();
+    let mut ctx = MeshCtx::new(opts, &package_path, base_dir);
+    build(&robot, &mut ctx)
 }
 
-fn build(robot: &urdf_rs::Robot, base_dir: Option<&Path>) -> Result<Description> {
+fn build(robot: &urdf_rs::Robot, ctx: &mut MeshCtx<'_>) -> Result<Description> {
     if robot.links.is_empty() {
         return Err(Error::NoLinks);
     }
-    let mut warnings = Vec::new();
     // Link name -> file index.
     let mut link_index: HashMap<&str, usize> = HashMap::new();
     for (i, l) in robot.links.iter().enumerate() {
@@ -383,7 +546,7 @@ fn build(robot: &urdf_rs::Robot, base_dir: Option<&Path>) -> Result<Description>
     let mut joints = Vec::with_capacity(order.len());
     for &fi in &order {
         let l = &robot.links[fi];
-        links.push(link_desc(l, base_dir, &mut warnings)?);
+        links.push(link_desc(l, ctx)?);
         joints.push(match parent_joint[fi] {
             None => None,
             Some(ji) => Some(joint_desc(
@@ -420,15 +583,11 @@ fn build(robot: &urdf_rs::Robot, base_dir: Option<&Path>) -> Result<Description>
         links,
         joints,
         mimics,
-        warnings,
+        report: std::mem::take(&mut ctx.report),
     })
 }
 
-fn link_desc(
-    l: &urdf_rs::Link,
-    base_dir: Option<&Path>,
-    warnings: &mut Vec<Warning>,
-) -> Result<LinkDesc> {
+fn link_desc(l: &urdf_rs::Link, ctx: &mut MeshCtx<'_>) -> Result<LinkDesc> {
     let what = format!("link `{}` inertial", l.name);
     let origin = origin_pose(&l.inertial.origin, &what)?;
     let mass = finite(l.inertial.mass.value, || format!("{what} mass"))?;
@@ -452,9 +611,9 @@ fn link_desc(
     let r = origin.rotation.to_rotation_matrix();
     let inertia = r.matrix() * local * r.matrix().transpose();
     let mut collisions = Vec::new();
-    for c in &l.collision {
+    for (ci, c) in l.collision.iter().enumerate() {
         let pose = origin_pose(&c.origin, &format!("link `{}` collision", l.name))?;
-        if let Some(shape) = geometry_shape(&c.geometry, &l.name, base_dir, warnings)? {
+        for shape in geometry_shapes(&c.geometry, &l.name, ci, ctx)? {
             collisions.push((pose, shape));
         }
     }

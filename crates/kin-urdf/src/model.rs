@@ -7,7 +7,7 @@
 //! Pinocchio does.
 
 use crate::loader::{self, Description, JointKind, MimicJoint};
-use crate::{Error, Result, Warning};
+use crate::{Error, LoadOptions, LoadReport, LoadWarning, Result};
 use nalgebra::{Matrix3, Matrix6xX, Quaternion, Translation3, UnitQuaternion, Vector3};
 use std::path::Path;
 use tamp_core::{JointLimits, LinkShape, Pose, RobotGeometry};
@@ -108,20 +108,54 @@ pub struct RobotModel {
 }
 
 impl RobotModel {
-    /// Reads a URDF file. Relative mesh paths are resolved against its folder (only to
-    /// report whether they exist: meshes are not loaded).
+    /// Reads a URDF file with the default [`LoadOptions`]: mesh collisions become
+    /// convex hulls, `package://` paths are searched in `ROS_PACKAGE_PATH`, relative
+    /// paths are relative to the file's folder. What was approximated or skipped is in
+    /// [`RobotModel::load_report`].
     pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Self> {
+        Self::from_urdf_file_with(path, &LoadOptions::default()).map(|(m, _)| m)
+    }
+
+    /// Reads URDF text with the default [`LoadOptions`] (relative mesh paths do not
+    /// resolve: there is no folder; see [`RobotModel::from_urdf_str_with`]).
+    pub fn from_urdf_str(xml: &str) -> Result<Self> {
+        Self::from_urdf_str_with(xml, None, &LoadOptions::default()).map(|(m, _)| m)
+    }
+
+    /// Reads a URDF file with explicit options; returns the model and the report of
+    /// every collision element that was approximated (meshes made convex) or skipped.
+    ///
+    /// ```no_run
+    /// use kin_urdf::{LoadOptions, RobotModel};
+    /// let opts = LoadOptions::new().with_package("example-robot-data", "/data/example-robot-data");
+    /// let (robot, report) = RobotModel::from_urdf_file_with("ur5_robot.urdf", &opts)?;
+    /// eprint!("{report}");
+    /// # Ok::<(), kin_urdf::Error>(())
+    /// ```
+    pub fn from_urdf_file_with(
+        path: impl AsRef<Path>,
+        opts: &LoadOptions,
+    ) -> Result<(Self, LoadReport)> {
         let path = path.as_ref();
         let xml = std::fs::read_to_string(path).map_err(|source| Error::Io {
             path: path.to_owned(),
             source,
         })?;
-        Self::compile(loader::parse(&xml, path.parent())?)
+        let base = path.parent().filter(|p| !p.as_os_str().is_empty());
+        let base = base.unwrap_or(Path::new("."));
+        Self::from_urdf_str_with(&xml, Some(base), opts)
     }
 
-    /// Reads URDF text (relative mesh paths count as unresolved).
-    pub fn from_urdf_str(xml: &str) -> Result<Self> {
-        Self::compile(loader::parse(xml, None)?)
+    /// Reads URDF text with explicit options; relative mesh paths are relative to
+    /// `base_dir` (unresolved when `None`).
+    pub fn from_urdf_str_with(
+        xml: &str,
+        base_dir: Option<&Path>,
+        opts: &LoadOptions,
+    ) -> Result<(Self, LoadReport)> {
+        let desc = loader::parse(xml, base_dir, opts)?;
+        let report = desc.report.clone();
+        Ok((Self::compile(desc)?, report))
     }
 
     pub(crate) fn compile(desc: Description) -> Result<Self> {
@@ -267,9 +301,15 @@ impl RobotModel {
         self.joint_names.len()
     }
 
-    /// Non-fatal findings of the loader (skipped mesh collision elements).
-    pub fn warnings(&self) -> &[Warning] {
-        &self.desc.warnings
+    /// Non-fatal findings of the loader: meshes made convex, collision elements
+    /// skipped (the warnings of [`RobotModel::load_report`]).
+    pub fn warnings(&self) -> &[LoadWarning] {
+        &self.desc.report.warnings
+    }
+
+    /// The loader's report: every collision element approximated or skipped.
+    pub fn load_report(&self) -> &LoadReport {
+        &self.desc.report
     }
 
     /// The mimic relations of the URDF. They are *not* enforced: every mimic joint is
@@ -416,8 +456,9 @@ impl RobotModel {
         Ok(m)
     }
 
-    /// The URDF's collision primitives per link, with their origins in the link frame.
-    /// Mesh elements are skipped (see [`RobotModel::warnings`]); no pairs are allowed.
+    /// The URDF's collision shapes per link, with their origins in the link frame:
+    /// primitives as written, meshes as convex hulls (or parts; see
+    /// [`RobotModel::load_report`]). No pairs are allowed.
     pub fn geometry(&self) -> RobotGeometry {
         let mut shapes = Vec::new();
         for (i, l) in self.desc.links.iter().enumerate() {

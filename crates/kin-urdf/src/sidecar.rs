@@ -21,7 +21,7 @@
 //! panda_joint1 = 0.0
 //! ```
 
-use crate::{Error, Result, RobotModel};
+use crate::{Error, LoadOptions, LoadReport, Result, RobotModel};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -218,8 +218,10 @@ pub fn read_extras(path: impl AsRef<Path>) -> Result<Extras> {
 pub struct LoadedRobot {
     /// The model, with the armature and acceleration limits of `extras.toml` applied.
     pub model: RobotModel,
-    /// Collision primitives with the allowed pairs of `allowed_collisions.toml`.
+    /// Collision shapes with the allowed pairs of `allowed_collisions.toml`.
     pub geometry: RobotGeometry,
+    /// What the loader approximated or skipped (meshes).
+    pub report: LoadReport,
     /// The allowed pairs with their reasons (empty without the file).
     pub allowed_pairs: Vec<AllowedPair>,
     /// The contents of `extras.toml` (empty without the file).
@@ -234,8 +236,13 @@ impl RobotModel {
     /// Loads a URDF and, when present in the same folder, `allowed_collisions.toml` and
     /// `extras.toml` (unknown link or joint names in them are errors).
     pub fn load(urdf_path: impl AsRef<Path>) -> Result<LoadedRobot> {
+        Self::load_with(urdf_path, &LoadOptions::default())
+    }
+
+    /// [`RobotModel::load`] with explicit loader options (package path, mesh mode).
+    pub fn load_with(urdf_path: impl AsRef<Path>, opts: &LoadOptions) -> Result<LoadedRobot> {
         let urdf_path = urdf_path.as_ref();
-        let mut model = RobotModel::from_urdf_file(urdf_path)?;
+        let (mut model, report) = RobotModel::from_urdf_file_with(urdf_path, opts)?;
         let dir = urdf_path.parent().unwrap_or(Path::new("."));
         let extras_path = dir.join("extras.toml");
         let extras = if extras_path.is_file() {
@@ -282,6 +289,7 @@ impl RobotModel {
         Ok(LoadedRobot {
             model,
             geometry,
+            report,
             allowed_pairs,
             extras,
             home,

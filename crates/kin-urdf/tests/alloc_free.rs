@@ -39,7 +39,7 @@ fn allocations_in(f: impl FnOnce()) -> usize {
 
 #[test]
 fn kinematics_and_dynamics_do_not_allocate() {
-    let m = common::asset_model("panda").unwrap_or_else(common::wiper_arm);
+    let m = common::asset_model("panda");
     let n = m.dof();
     let tool = m.num_links() - 1;
     let q: Vec<f64> = m

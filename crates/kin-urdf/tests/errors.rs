@@ -1,6 +1,6 @@
 //! Bad URDF input: each case is a typed error, never a panic.
 
-use kin_urdf::{Error, RobotModel, Warning};
+use kin_urdf::{Error, RobotModel, WarningKind};
 
 const INERTIA: &str = r#"<inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>"#;
 
@@ -239,13 +239,13 @@ fn meshes_are_reported_not_fatal() {
     let xml = r#"<robot name="t"><link name="a"><collision><geometry><mesh filename="package://nowhere/x.stl"/></geometry></collision>
         <collision><origin xyz="0 0 0.1"/><geometry><cylinder radius="0.05" length="0.2"/></geometry></collision></link></robot>"#;
     let m = load(xml).expect("mesh is not fatal");
-    assert_eq!(
-        m.warnings(),
-        &[Warning::MeshCollisionSkipped {
-            link: "a".into(),
-            filename: "package://nowhere/x.stl".into(),
-            resolves: false
-        }]
+    assert_eq!(m.warnings().len(), 1);
+    let w = &m.warnings()[0];
+    assert_eq!((w.link.as_str(), w.collision), ("a", 0));
+    assert!(w.is_skip());
+    assert!(
+        matches!(&w.kind, WarningKind::MeshNotFound { filename, .. } if filename == "package://nowhere/x.stl"),
+        "{w}"
     );
     let g = m.geometry();
     assert_eq!(g.shapes.len(), 1);

@@ -48,9 +48,7 @@ fn success_rate(name: &str, model: RobotModel, tool: &str) {
 
 #[test]
 fn panda_with_locked_fingers_reaches_random_poses() {
-    let Some(panda) = common::asset_model("panda") else {
-        return;
-    };
+    let panda = common::asset_model("panda");
     let arm = panda
         .with_locked_joints(&[("panda_finger_joint1", 0.04), ("panda_finger_joint2", 0.04)])
         .expect("lock");
@@ -59,9 +57,7 @@ fn panda_with_locked_fingers_reaches_random_poses() {
 
 #[test]
 fn indy7_reaches_random_wiper_poses() {
-    let Some(indy) = common::asset_model("indy7") else {
-        return;
-    };
+    let indy = common::asset_model("indy7");
     success_rate("indy7", indy, "wiper_pad");
 }
 

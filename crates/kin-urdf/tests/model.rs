@@ -40,9 +40,7 @@ fn dh_flange(q: &[f64]) -> Isometry3<f64> {
 
 #[test]
 fn panda_fk_equals_franka_dh_chain() {
-    let Some(panda) = common::asset_model("panda") else {
-        return;
-    };
+    let panda = common::asset_model("panda");
     let flange = panda.link_id("panda_link8").expect("flange link");
     let mut rng = Pcg64::seed_from_u64(11);
     let mut poses = vec![Pose::identity(); panda.num_links()];
@@ -60,14 +58,11 @@ fn panda_fk_equals_franka_dh_chain() {
 }
 
 fn models() -> Vec<(&'static str, RobotModel, &'static str)> {
-    let mut v = vec![("wiper_arm6", common::wiper_arm(), "wiper_pad")];
-    if let Some(p) = common::asset_model("panda") {
-        v.push(("panda", p, "panda_hand_tcp"));
-    }
-    if let Some(i) = common::asset_model("indy7") {
-        v.push(("indy7", i, "wiper_pad"));
-    }
-    v
+    vec![
+        ("wiper_arm6", common::wiper_arm(), "wiper_pad"),
+        ("panda", common::asset_model("panda"), "panda_hand_tcp"),
+        ("indy7", common::asset_model("indy7"), "wiper_pad"),
+    ]
 }
 
 #[test]
@@ -160,9 +155,7 @@ fn gravity_is_configurable() {
 
 #[test]
 fn locked_fingers_give_the_seven_dof_arm() {
-    let Some(panda) = common::asset_model("panda") else {
-        return;
-    };
+    let panda = common::asset_model("panda");
     assert_eq!(panda.dof(), 9);
     let mimic = panda.mimic_joints();
     assert_eq!(mimic.len(), 1);
@@ -263,9 +256,7 @@ fn wrong_inputs_are_typed_errors() {
 
 #[test]
 fn collision_primitives_come_with_their_links() {
-    let Some(panda) = common::asset_model("panda") else {
-        return;
-    };
+    let panda = common::asset_model("panda");
     let g = panda.geometry();
     assert_eq!(g.link_names, panda.link_names());
     assert!(g.shapes.len() >= 15, "{} shapes", g.shapes.len());
@@ -277,9 +268,7 @@ fn collision_primitives_come_with_their_links() {
 
 #[test]
 fn sidecars_are_loaded_beside_the_urdf() {
-    let Some(path) = common::asset_urdf("panda") else {
-        return;
-    };
+    let path = common::asset_urdf("panda");
     let loaded = RobotModel::load(&path).expect("load");
     let m = &loaded.model;
     assert_eq!(m.armature().len(), 9);
@@ -331,9 +320,7 @@ fn sidecars_are_loaded_beside_the_urdf() {
 
 #[test]
 fn indy7_has_the_wiper_frame() {
-    let Some(indy) = common::asset_model("indy7") else {
-        return;
-    };
+    let indy = common::asset_model("indy7");
     assert_eq!(indy.dof(), 6);
     let pad = indy.link_id("wiper_pad").expect("pad");
     let tcp = indy.link_id("tcp").expect("tcp");
@@ -380,12 +367,8 @@ proptest::proptest! {
 
 #[test]
 fn kinematic_tree_reproduces_link_poses() {
-    let mut tested = 0;
     for name in ["panda", "indy7"] {
-        let Some(model) = common::asset_model(name) else {
-            continue;
-        };
-        tested += 1;
+        let model = common::asset_model(name);
         let locked = model
             .with_locked_joints(&[(model.joint_names()[model.dof() - 1].as_str(), 0.01)])
             .expect("lock the last joint");
@@ -412,5 +395,4 @@ fn kinematic_tree_reproduces_link_poses() {
             }
         }
     }
-    assert_eq!(tested, 2, "both asset models load");
 }

@@ -153,11 +153,8 @@ fn wiper_arm6_matches_pinocchio() {
 
 fn asset_fixture(robot: &str) {
     let fixture = common::fixtures().join(format!("{robot}.json"));
-    if !fixture.is_file() {
-        eprintln!("SKIPPED: tests/fixtures/{robot}.json does not exist yet");
-        return;
-    }
-    let model = common::asset_model(robot).expect("a fixture exists, so must the URDF");
+    assert!(fixture.is_file(), "{} is missing", fixture.display());
+    let model = common::asset_model(robot);
     let worst = check_fixture(&model, &fixture);
     eprintln!("{robot}: worst relative error {worst:e}");
 }

@@ -6,14 +6,6 @@ use rand::RngExt;
 use std::path::PathBuf;
 use tamp_core::Kinematics;
 
-/// The repository root.
-pub fn repo_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .canonicalize()
-        .expect("repo root")
-}
-
 /// The test fixtures folder of this crate.
 pub fn fixtures() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
@@ -24,21 +16,18 @@ pub fn wiper_arm() -> RobotModel {
     RobotModel::from_urdf_file(fixtures().join("wiper_arm6.urdf")).expect("wiper_arm6 loads")
 }
 
-/// The project's URDF of `robot` ("panda" or "indy7"), if it exists yet.
-pub fn asset_urdf(robot: &str) -> Option<PathBuf> {
-    let p = repo_root().join(format!("assets/robots/{robot}/{robot}.urdf"));
-    p.is_file().then_some(p)
+/// The crate's copy of the project's URDF of `robot` ("panda" or "indy7"), with its
+/// sidecar files: `tests/fixtures/robots/{robot}/` (copied from `assets/robots/` so
+/// that the packaged crate tests on its own).
+pub fn asset_urdf(robot: &str) -> PathBuf {
+    let p = fixtures().join(format!("robots/{robot}/{robot}.urdf"));
+    assert!(p.is_file(), "fixture {} is missing", p.display());
+    p
 }
 
-/// Loads an asset robot, or prints why the test is skipped.
-pub fn asset_model(robot: &str) -> Option<RobotModel> {
-    match asset_urdf(robot) {
-        Some(p) => Some(RobotModel::from_urdf_file(&p).expect("asset URDF loads")),
-        None => {
-            eprintln!("SKIPPED: assets/robots/{robot}/{robot}.urdf does not exist yet");
-            None
-        }
-    }
+/// Loads a fixture robot.
+pub fn asset_model(robot: &str) -> RobotModel {
+    RobotModel::from_urdf_file(asset_urdf(robot)).expect("fixture URDF loads")
 }
 
 /// A uniformly random configuration within the limits.
@@ -61,3 +50,4 @@ pub fn random_q<K: Kinematics + ?Sized>(model: &K, rng: &mut impl rand::Rng) -> 
 pub fn random_vec(n: usize, rng: &mut impl rand::Rng) -> Vec<f64> {
     (0..n).map(|_| rng.random_range(-1.0..1.0)).collect()
 }
+pub mod mesh;
