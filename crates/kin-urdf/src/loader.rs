@@ -435,11 +435,7 @@ fn find_unknown_joint_type(xml: &str) -> Option<(String, String)> {
 }
 
 /// Parses and validates URDF text. `base_dir` resolves relative mesh paths.
-pub(crate) fn parse(
-    xml: &str,
-    base_dir: Option<&Path>,
-    opts: &LoadOptions,
-) -> Result<Description> {
+pub(crate) fn parse(xml: &str, base_dir: Option<&Path>, opts: &LoadOptions) -> Result<Description> {
     let robot = match urdf_rs::read_from_string(xml) {
         Ok(r) => r,
         Err(e) => {

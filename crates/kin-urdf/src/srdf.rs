@@ -123,7 +123,8 @@ impl DisabledCollision {
 }
 
 /// The contents of an SRDF. Elements this type does not hold (e.g.
-/// `<link_sphere_approximation>`) are listed in `unsupported` and not written back.
+/// `<link_sphere_approximation>`, or a `<passive_joint>` inside a `<group>`) are
+/// listed in `unsupported` and not written back.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Srdf {
     /// The `<robot name>`.
@@ -140,7 +141,8 @@ pub struct Srdf {
     pub passive_joints: Vec<String>,
     /// Disabled collision pairs, in file order.
     pub disabled_collisions: Vec<DisabledCollision>,
-    /// Top-level elements that were skipped, as `"<name> (line N)"`.
+    /// Elements that were skipped, as `"<name> (line N)"` (with the group or state
+    /// they were in, if any).
     pub unsupported: Vec<String>,
 }
 
@@ -216,7 +218,7 @@ impl Srdf {
         };
         for e in elements(root) {
             match e.tag_name().name() {
-                "group" => s.groups.push(read_group(&cx, &e)?),
+                "group" => s.groups.push(read_group(&cx, &e, &mut s.unsupported)?),
                 "group_state" => {
                     let mut st = GroupState {
                         name: cx.attr(&e, "name")?,
@@ -225,14 +227,13 @@ impl Srdf {
                     };
                     for j in elements(e) {
                         if j.tag_name().name() != "joint" {
-                            return Err(cx.err(
-                                &j,
-                                format!(
-                                    "<group_state name=\"{}\">: unexpected <{}>",
-                                    st.name,
-                                    j.tag_name().name()
-                                ),
+                            s.unsupported.push(format!(
+                                "<{}> in <group_state name=\"{}\"> (line {})",
+                                j.tag_name().name(),
+                                st.name,
+                                doc.text_pos_at(j.range().start).row
                             ));
+                            continue;
                         }
                         let name = cx.attr(&j, "name")?;
                         let raw = cx.attr(&j, "value")?;
@@ -532,7 +533,9 @@ impl std::str::FromStr for Srdf {
     }
 }
 
-fn read_group(cx: &Ctx, e: &Node) -> Result<Group> {
+/// Reads a `<group>`. Members other than link, joint, chain and group are skipped (as
+/// MoveIt's parser does) and listed in `unsupported`.
+fn read_group(cx: &Ctx, e: &Node, unsupported: &mut Vec<String>) -> Result<Group> {
     let mut g = Group {
         name: cx.attr(e, "name")?,
         ..Default::default()
@@ -546,12 +549,11 @@ fn read_group(cx: &Ctx, e: &Node) -> Result<Group> {
                 tip_link: cx.attr(&m, "tip_link")?,
             }),
             "group" => g.subgroups.push(cx.attr(&m, "name")?),
-            other => {
-                return Err(cx.err(
-                    &m,
-                    format!("<group name=\"{}\">: unexpected <{other}>", g.name),
-                ));
-            }
+            other => unsupported.push(format!(
+                "<{other}> in <group name=\"{}\"> (line {})",
+                g.name,
+                cx.doc.text_pos_at(m.range().start).row
+            )),
         }
     }
     Ok(g)

@@ -4,10 +4,10 @@
 
 mod common;
 
-use common::mesh::{assert_hull_contains, cube, write_ascii_stl, write_binary_stl, write_dae, write_obj};
-use kin_urdf::{
-    Error, LoadOptions, MeshMode, PackagePath, Resolved, RobotModel, WarningKind,
+use common::mesh::{
+    assert_hull_contains, cube, write_ascii_stl, write_binary_stl, write_dae, write_obj,
 };
+use kin_urdf::{Error, LoadOptions, MeshMode, PackagePath, Resolved, RobotModel, WarningKind};
 use nalgebra::Point3;
 use std::path::{Path, PathBuf};
 use tamp_core::Shape;
@@ -69,7 +69,10 @@ fn cube_in_every_format_becomes_its_eight_corners() {
         let k = scales[i] * 0.1;
         let zk = if i == 3 { 0.05 } else { k };
         for p in pts {
-            assert!((p.x.abs() - k).abs() < 1e-6 && (p.z.abs() - zk).abs() < 1e-6, "{p}");
+            assert!(
+                (p.x.abs() - k).abs() < 1e-6 && (p.z.abs() - zk).abs() < 1e-6,
+                "{p}"
+            );
         }
     }
     assert_eq!(report.warnings.len(), 4);
@@ -86,8 +89,16 @@ fn cube_in_every_format_becomes_its_eight_corners() {
         else {
             panic!("{w}");
         };
-        assert_eq!((*hull_points, *mesh_vertices, *triangles), (8, 8, 12), "{w}");
-        assert!(w.to_string().contains("-> hull of 8 points from 8 vertices"), "{w}");
+        assert_eq!(
+            (*hull_points, *mesh_vertices, *triangles),
+            (8, 8, 12),
+            "{w}"
+        );
+        assert!(
+            w.to_string()
+                .contains("-> hull of 8 points from 8 vertices"),
+            "{w}"
+        );
     }
     // The old API gives the same shapes and keeps the report on the model.
     let base = dir.join("m.urdf");
@@ -105,9 +116,12 @@ fn hull_keeps_only_hull_vertices_and_contains_the_mesh() {
     let v: Vec<Point3<f64>> = v.iter().map(|p| p.map(|x| f64::from(x as f32))).collect();
     assert!(t.len() > 4000);
     write_binary_stl(&dir.join("ball.stl"), &v, &t);
-    let (m, report) =
-        RobotModel::from_urdf_str_with(&urdf(&[("ball.stl", Some("1 2 3"))]), Some(&dir), &no_env())
-            .expect("loads");
+    let (m, report) = RobotModel::from_urdf_str_with(
+        &urdf(&[("ball.stl", Some("1 2 3"))]),
+        Some(&dir),
+        &no_env(),
+    )
+    .expect("loads");
     let g = m.geometry();
     let pts = convex(&g.shapes[0].shape);
     let scaled: Vec<Point3<f64>> = v
@@ -136,7 +150,8 @@ fn interior_vertices_are_dropped() {
     t.extend([[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]].map(|f| f.map(|i| base + i)));
     write_obj(&dir.join("c.obj"), &v, &t);
     let (m, report) =
-        RobotModel::from_urdf_str_with(&urdf(&[("c.obj", None)]), Some(&dir), &no_env()).expect("loads");
+        RobotModel::from_urdf_str_with(&urdf(&[("c.obj", None)]), Some(&dir), &no_env())
+            .expect("loads");
     assert_eq!(convex(&m.geometry().shapes[0].shape).len(), 8);
     assert!(
         report.warnings[0]
@@ -188,7 +203,8 @@ fn package_urls_resolve_through_options() {
         Resolved::Found(other.join("src/robots/my_description/meshes/box.stl"))
     );
     // Without any path: reported, with what was searched.
-    let (m, report) = RobotModel::from_urdf_str_with(&urdf(PKG_URDF), None, &no_env()).expect("loads");
+    let (m, report) =
+        RobotModel::from_urdf_str_with(&urdf(PKG_URDF), None, &no_env()).expect("loads");
     assert!(m.geometry().shapes.is_empty());
     assert_eq!(report.skipped().count(), 2);
     assert!(matches!(
@@ -231,10 +247,18 @@ fn ros_package_path_value_is_split_into_roots() {
 fn ros_package_path_environment_variable_is_read() {
     if std::env::var_os("KIN_URDF_ENV_CHILD").is_some() {
         let (m, report) =
-            RobotModel::from_urdf_str_with(&urdf(PKG_URDF), None, &LoadOptions::new()).expect("loads");
+            RobotModel::from_urdf_str_with(&urdf(PKG_URDF), None, &LoadOptions::new())
+                .expect("loads");
         assert_eq!(m.geometry().shapes.len(), 2, "{report}");
         // The plain constructor reads it too.
-        assert_eq!(RobotModel::from_urdf_str(&urdf(PKG_URDF)).expect("loads").geometry().shapes.len(), 2);
+        assert_eq!(
+            RobotModel::from_urdf_str(&urdf(PKG_URDF))
+                .expect("loads")
+                .geometry()
+                .shapes
+                .len(),
+            2
+        );
         // And it can be switched off.
         let (m, _) =
             RobotModel::from_urdf_str_with(&urdf(PKG_URDF), None, &no_env()).expect("loads");
@@ -254,7 +278,11 @@ fn ros_package_path_environment_variable_is_read() {
         .output()
         .expect("run the child");
     let log = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "child failed:\n{log}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "child failed:\n{log}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(log.contains("1 passed"), "{log}");
 }
 
@@ -297,9 +325,18 @@ fn unsupported_and_degenerate_meshes_are_reported() {
     let (m, report) = RobotModel::from_urdf_str_with(&xml, Some(&dir), &no_env()).expect("loads");
     assert!(m.geometry().shapes.is_empty());
     let kinds: Vec<&WarningKind> = report.warnings.iter().map(|w| &w.kind).collect();
-    assert!(matches!(kinds[0], WarningKind::UnsupportedFormat { .. }), "{report}");
-    assert!(matches!(kinds[1], WarningKind::DegenerateMesh { .. }), "{report}");
-    assert!(matches!(kinds[2], WarningKind::UnsupportedScheme { .. }), "{report}");
+    assert!(
+        matches!(kinds[0], WarningKind::UnsupportedFormat { .. }),
+        "{report}"
+    );
+    assert!(
+        matches!(kinds[1], WarningKind::DegenerateMesh { .. }),
+        "{report}"
+    );
+    assert!(
+        matches!(kinds[2], WarningKind::UnsupportedScheme { .. }),
+        "{report}"
+    );
     assert_eq!(report.skipped().count(), 3);
     // Skip mode skips and says so.
     let (v, t) = cube(0.1);
@@ -311,7 +348,10 @@ fn unsupported_and_degenerate_meshes_are_reported() {
     )
     .expect("loads");
     assert!(m.geometry().shapes.is_empty());
-    assert!(matches!(report.warnings[0].kind, WarningKind::MeshSkipped { .. }));
+    assert!(matches!(
+        report.warnings[0].kind,
+        WarningKind::MeshSkipped { .. }
+    ));
 }
 
 #[test]
@@ -333,8 +373,12 @@ fn bad_mesh_files_are_errors_naming_the_file() {
         assert!(msg.contains(f), "{f}: {msg}");
     }
     // A non-finite scale is a URDF error.
-    let e = RobotModel::from_urdf_str_with(&urdf(&[("junk.stl", Some("1 NaN 1"))]), Some(&dir), &no_env())
-        .unwrap_err();
+    let e = RobotModel::from_urdf_str_with(
+        &urdf(&[("junk.stl", Some("1 NaN 1"))]),
+        Some(&dir),
+        &no_env(),
+    )
+    .unwrap_err();
     assert!(matches!(e, Error::NonFinite { .. }), "{e}");
 }
 
@@ -344,22 +388,27 @@ fn decomposition_splits_a_concave_mesh() {
     let (v, t) = common::mesh::l_shape();
     write_binary_stl(&dir.join("l.stl"), &v, &t);
     let opts = no_env().with_mesh_mode(MeshMode::Decompose(Default::default()));
-    let (m, report) =
-        RobotModel::from_urdf_str_with(&urdf(&[("l.stl", None)]), Some(&dir), &opts).expect("loads");
+    let (m, report) = RobotModel::from_urdf_str_with(&urdf(&[("l.stl", None)]), Some(&dir), &opts)
+        .expect("loads");
     let g = m.geometry();
     assert!(g.shapes.len() >= 2, "{} parts: {report}", g.shapes.len());
     assert!(g.shapes.iter().all(|s| s.shape.is_valid()));
-    assert!(matches!(report.warnings[0].kind, WarningKind::MeshDecomposed { .. }), "{report}");
+    assert!(
+        matches!(report.warnings[0].kind, WarningKind::MeshDecomposed { .. }),
+        "{report}"
+    );
     // Every vertex of the mesh is in (or on) some part.
     let parts: Vec<&[Point3<f64>]> = g.shapes.iter().map(|s| convex(&s.shape)).collect();
     for p in &v {
         assert!(
-            parts.iter().any(|h| common::mesh::hull_distance(h, p) < 1e-6),
+            parts
+                .iter()
+                .any(|h| common::mesh::hull_distance(h, p) < 1e-6),
             "vertex {p} outside every part"
         );
     }
     // The hull of the same mesh is one shape.
-    let (m, _) =
-        RobotModel::from_urdf_str_with(&urdf(&[("l.stl", None)]), Some(&dir), &no_env()).expect("loads");
+    let (m, _) = RobotModel::from_urdf_str_with(&urdf(&[("l.stl", None)]), Some(&dir), &no_env())
+        .expect("loads");
     assert_eq!(m.geometry().shapes.len(), 1);
 }

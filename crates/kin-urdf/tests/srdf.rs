@@ -77,8 +77,15 @@ fn inline_srdf_is_read_completely() {
     assert_eq!(acm.len(), 4);
     assert!(acm.is_allowed("link1", "base_link"));
     assert!(!acm.is_allowed("link1", "link3"));
-    let kinds: Vec<_> = s.disabled_collisions.iter().map(|d| d.reason_kind()).collect();
-    assert_eq!(kinds, [Some(Reason::Adjacent), Some(Reason::Never), None, None]);
+    let kinds: Vec<_> = s
+        .disabled_collisions
+        .iter()
+        .map(|d| d.reason_kind())
+        .collect();
+    assert_eq!(
+        kinds,
+        [Some(Reason::Adjacent), Some(Reason::Never), None, None]
+    );
     assert!(s.unsupported.is_empty());
 }
 
@@ -91,16 +98,25 @@ fn written_srdf_reads_back_equal() {
     // Through a file, with a name that needs escaping and awkward numbers.
     let mut s2 = s.clone();
     s2.robot_name = "a<b>&\"c\"".into();
-    s2.group_states[0].joints.push(("j4".into(), vec![0.1 + 0.2, -1e-300, 3.0]));
+    s2.group_states[0]
+        .joints
+        .push(("j4".into(), vec![0.1 + 0.2, -1e-300, 3.0]));
     let path = std::env::temp_dir().join(format!("kin-urdf-srdf-{}.srdf", std::process::id()));
     s2.write_file(&path).expect("write");
     assert_eq!(Srdf::from_file(&path).expect("read"), s2);
     // Sidecar pairs in and out.
     let pairs = s.allowed_pairs();
-    assert_eq!(pairs[2].reason, Reason::Never, "unknown reasons become Never");
+    assert_eq!(
+        pairs[2].reason,
+        Reason::Never,
+        "unknown reasons become Never"
+    );
     let from_pairs = Srdf::from_allowed_pairs("wiper_arm6", &pairs);
     assert_eq!(from_pairs.allowed_collisions(), s.allowed_collisions());
-    assert_eq!(from_pairs.disabled_collisions[0].reason.as_deref(), Some("Adjacent"));
+    assert_eq!(
+        from_pairs.disabled_collisions[0].reason.as_deref(),
+        Some("Adjacent")
+    );
 }
 
 #[test]
@@ -122,9 +138,15 @@ fn unknown_names_against_a_model_are_reported() {
     assert_eq!(check.unknown_links[0].context, "group `arm` chain tip");
     assert_eq!(check.unknown_joints[0].name, "j55");
     assert_eq!(check.unknown_groups[0].name, "wirst");
-    assert_eq!(check.robot_name, Some(("other".into(), "wiper_arm6".into())));
+    assert_eq!(
+        check.robot_name,
+        Some(("other".into(), "wiper_arm6".into()))
+    );
     let text = check.to_string();
-    assert!(text.contains("unknown link `wiper_pda` in group `arm` chain tip"), "{text}");
+    assert!(
+        text.contains("unknown link `wiper_pda` in group `arm` chain tip"),
+        "{text}"
+    );
 }
 
 fn srdf_err(text: &str) -> (u32, String) {
@@ -141,23 +163,28 @@ fn malformed_srdf_errors_name_line_and_element() {
     assert_eq!(line, 3, "{msg}");
     assert!(msg.contains("malformed XML"), "{msg}");
     // A missing attribute: the element and its line.
-    let (line, msg) = srdf_err(
-        "<robot name=\"r\">\n  <disable_collisions link1=\"a\"/>\n</robot>",
-    );
+    let (line, msg) = srdf_err("<robot name=\"r\">\n  <disable_collisions link1=\"a\"/>\n</robot>");
     assert_eq!(line, 2);
-    assert!(msg.contains("<disable_collisions>") && msg.contains("link2"), "{msg}");
+    assert!(
+        msg.contains("<disable_collisions>") && msg.contains("link2"),
+        "{msg}"
+    );
     // A value that is not a number.
     let (line, msg) = srdf_err(
         "<robot name=\"r\">\n<group_state name=\"s\" group=\"g\">\n\n<joint name=\"j\" value=\"abc\"/></group_state></robot>",
     );
     assert_eq!(line, 4);
-    assert!(msg.contains("abc") && msg.contains("<group_state name=\"s\">"), "{msg}");
-    // Wrong root, unexpected group member.
+    assert!(
+        msg.contains("abc") && msg.contains("<group_state name=\"s\">"),
+        "{msg}"
+    );
+    // Wrong root; an incomplete group member.
     let (_, msg) = srdf_err("<package/>");
     assert!(msg.contains("<package>"), "{msg}");
-    let (line, msg) = srdf_err("<robot name=\"r\"><group name=\"g\">\n<frame name=\"x\"/></group></robot>");
+    let (line, msg) =
+        srdf_err("<robot name=\"r\"><group name=\"g\">\n<chain base_link=\"x\"/></group></robot>");
     assert_eq!(line, 2);
-    assert!(msg.contains("<frame>"), "{msg}");
+    assert!(msg.contains("<chain>") && msg.contains("tip_link"), "{msg}");
     // The file name is in a file's errors.
     let path = std::env::temp_dir().join(format!("kin-urdf-bad-{}.srdf", std::process::id()));
     std::fs::write(&path, "<robot>").expect("write");
@@ -169,10 +196,23 @@ fn malformed_srdf_errors_name_line_and_element() {
 fn unsupported_elements_are_listed() {
     let s: Srdf = r#"<robot name="r">
   <link_sphere_approximation link="a"><sphere center="0 0 0" radius="0.1"/></link_sphere_approximation>
+  <group name="hand"><joint name="f1"/>
+    <passive_joint name="f2"/></group>
   <disable_collisions link1="a" link2="b" reason="Never"/>
 </robot>"#
         .parse()
         .expect("reads");
-    assert_eq!(s.unsupported, ["<link_sphere_approximation> (line 2)"]);
+    assert_eq!(
+        s.unsupported,
+        [
+            "<link_sphere_approximation> (line 2)",
+            "<passive_joint> in <group name=\"hand\"> (line 4)"
+        ]
+    );
     assert_eq!(s.disabled_collisions.len(), 1);
+    assert_eq!(s.groups[0].joints, ["f1"]);
+    // They are not written back.
+    let again: Srdf = s.to_xml().parse().expect("reads back");
+    assert!(again.unsupported.is_empty());
+    assert_eq!(again.groups, s.groups);
 }

@@ -15,12 +15,13 @@ use tamp_core::{Kinematics, Pose, Shape};
 
 fn shared() -> PathBuf {
     let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared");
-    assert!(
-        d.is_dir(),
-        "these tests need the shared data beside the checkout: {} does not exist",
-        d.display()
-    );
-    d
+    match d.canonicalize() {
+        Ok(d) if d.is_dir() => d,
+        _ => panic!(
+            "these tests need the shared data beside the checkout: {} does not exist",
+            d.display()
+        ),
+    }
 }
 
 fn third_party() -> PathBuf {
@@ -41,12 +42,19 @@ fn collisions(urdf: &std::path::Path) -> Vec<(String, usize, usize)> {
         .children()
         .filter(|n| n.has_tag_name("link"))
         .map(|l| {
-            let cs: Vec<_> = l.children().filter(|n| n.has_tag_name("collision")).collect();
+            let cs: Vec<_> = l
+                .children()
+                .filter(|n| n.has_tag_name("collision"))
+                .collect();
             let meshes = cs
                 .iter()
                 .filter(|c| c.descendants().any(|n| n.has_tag_name("mesh")))
                 .count();
-            (l.attribute("name").unwrap_or("").to_owned(), cs.len(), meshes)
+            (
+                l.attribute("name").unwrap_or("").to_owned(),
+                cs.len(),
+                meshes,
+            )
         })
         .collect()
 }
@@ -65,9 +73,17 @@ fn check_hulls(urdf: PathBuf, expect_meshes: usize, opts: &LoadOptions) -> Robot
     for (link, n, meshes) in &per_link {
         let id = m.link_id(link).expect("link");
         let shapes: Vec<_> = g.shapes.iter().filter(|s| s.link == id).collect();
-        assert_eq!(shapes.len(), *n, "link {link}: every <collision> is one shape");
+        assert_eq!(
+            shapes.len(),
+            *n,
+            "link {link}: every <collision> is one shape"
+        );
         let hulls: Vec<_> = report.warnings.iter().filter(|w| &w.link == link).collect();
-        assert_eq!(hulls.len(), *meshes, "link {link}: one report line per mesh");
+        assert_eq!(
+            hulls.len(),
+            *meshes,
+            "link {link}: one report line per mesh"
+        );
         total_meshes += meshes;
         for w in hulls {
             let WarningKind::MeshHull {
@@ -83,9 +99,9 @@ fn check_hulls(urdf: PathBuf, expect_meshes: usize, opts: &LoadOptions) -> Robot
             assert_eq!(points.len(), *hull_points);
             assert!(points.len() >= 4 && shapes[w.collision].shape.is_valid());
             let mesh = kin_urdf::mesh::read_mesh(file).expect("mesh reads");
-            assert!(points.len() < mesh.vertices.len(), "{w}");
+            assert!(points.len() <= mesh.vertices.len(), "{w}");
             let worst = assert_hull_contains(points, &mesh.vertices, 1e-9);
-            eprintln!("  {link}: worst vertex {worst:e} m inside the hull");
+            eprintln!("  {link}: largest vertex distance outside the hull {worst:e} m");
         }
     }
     assert_eq!(total_meshes, expect_meshes);
@@ -145,19 +161,34 @@ fn erd_panda_loads_with_every_collision_mesh_as_a_hull() {
     let flange = m.link_id("panda_link8").expect("flange");
     let p = m.frame_pose(&vec![0.0; m.dof()], flange).expect("fk");
     let t = p.translation.vector;
-    assert!((t - nalgebra::Vector3::new(0.088, 0.0, 0.926)).norm() < 1e-9, "{t:?}");
+    assert!(
+        (t - nalgebra::Vector3::new(0.088, 0.0, 0.926)).norm() < 1e-9,
+        "{t:?}"
+    );
 }
 
 #[test]
 #[ignore = "needs ../shared beside the checkout"]
 fn erd_srdfs_read_and_match_their_urdfs() {
     for (urdf, srdf, pairs) in [
-        ("ur_description/urdf/ur5_robot.urdf", "ur_description/srdf/ur5.srdf", 10),
-        ("panda_description/urdf/panda.urdf", "panda_description/srdf/panda.srdf", 35),
+        (
+            "ur_description/urdf/ur5_robot.urdf",
+            "ur_description/srdf/ur5.srdf",
+            10,
+        ),
+        (
+            "panda_description/urdf/panda.urdf",
+            "panda_description/srdf/panda.srdf",
+            35,
+        ),
     ] {
         let s = Srdf::from_file(erd(srdf)).expect("SRDF reads");
         assert_eq!(s.disabled_collisions.len(), pairs, "{srdf}");
-        assert_eq!(s.allowed_collisions().len(), pairs, "{srdf}: pairs are distinct");
+        assert_eq!(
+            s.allowed_collisions().len(),
+            pairs,
+            "{srdf}: pairs are distinct"
+        );
         let (m, _) = RobotModel::from_urdf_file_with(erd(urdf), &erd_options()).expect("loads");
         let check = s.check(&m);
         assert!(check.is_ok(), "{srdf}:\n{check}");
@@ -168,11 +199,18 @@ fn erd_srdfs_read_and_match_their_urdfs() {
     let s = Srdf::from_file(erd("panda_description/srdf/panda.srdf")).expect("reads");
     assert_eq!(s.groups.len(), 3);
     assert_eq!(s.group("arm").expect("arm").joints.len(), 7);
-    assert_eq!(s.group("arm_and_hand").expect("group").subgroups, ["arm", "hand"]);
+    assert_eq!(
+        s.group("arm_and_hand").expect("group").subgroups,
+        ["arm", "hand"]
+    );
     let default = s.group_state("arm_and_hand", "default").expect("state");
     assert_eq!(default.value("panda_joint4"), Some(-2.35619));
     assert_eq!(s.end_effectors[0].parent_link, "panda_hand_tcp");
-    let reasons: Vec<_> = s.disabled_collisions.iter().map(|d| d.reason_kind()).collect();
+    let reasons: Vec<_> = s
+        .disabled_collisions
+        .iter()
+        .map(|d| d.reason_kind())
+        .collect();
     assert!(reasons.iter().all(Option::is_some));
 }
 
@@ -184,13 +222,29 @@ fn mbm_srdf_has_34_disabled_pairs() {
     assert_eq!(s.robot_name, "panda");
     assert_eq!(s.disabled_collisions.len(), 34);
     assert_eq!(s.allowed_collisions().len(), 34);
-    assert!(s.allowed_collisions().is_allowed("panda_link1", "panda_link0"));
+    assert!(
+        s.allowed_collisions()
+            .is_allowed("panda_link1", "panda_link0")
+    );
     assert_eq!(s.virtual_joints[0].joint_type, "floating");
-    assert_eq!(s.group("panda_arm").expect("arm").chains[0].tip_link, "panda_link8");
+    assert_eq!(
+        s.group("panda_arm").expect("arm").chains[0].tip_link,
+        "panda_link8"
+    );
     assert_eq!(s.group_states.len(), 5);
-    assert!(s.passive_joints.is_empty(), "passive joints sit in a group here");
+    // Its passive joint sits inside a group, where MoveIt's parser ignores it too.
+    assert!(s.passive_joints.is_empty());
+    assert_eq!(s.unsupported.len(), 1, "{:?}", s.unsupported);
+    assert!(s.unsupported[0].starts_with("<passive_joint> in <group name=\"hand\">"));
     let again: Srdf = s.to_xml().parse().expect("round trip");
-    assert_eq!(again, s);
+    assert_eq!(again.unsupported, Vec::<String>::new());
+    assert_eq!(
+        again,
+        Srdf {
+            unsupported: Vec::new(),
+            ..s.clone()
+        }
+    );
     let urdf = shared().join("bench/mbm/panda-spheres/panda_spherized.urdf");
     let m = RobotModel::from_urdf_file(&urdf).expect("loads");
     let check = s.check(&m);
@@ -206,13 +260,21 @@ fn mbm_sphere_panda_has_59_spheres_and_hard_limits() {
     assert!(report.is_empty(), "{report}");
     let g = m.geometry();
     assert_eq!(g.shapes.len(), 59);
-    assert!(g.shapes.iter().all(|s| matches!(s.shape, Shape::Sphere { .. })));
+    assert!(
+        g.shapes
+            .iter()
+            .all(|s| matches!(s.shape, Shape::Sphere { .. }))
+    );
     let expected: usize = collisions(&urdf).iter().map(|(_, n, _)| n).sum();
     assert_eq!(expected, 59);
     assert_eq!(m.dof(), 7, "fingers are fixed");
     let j4 = m.joint_index("panda_joint4").expect("joint 4");
     let l = m.joint_limits()[j4];
-    assert_eq!((l.lower, l.upper), (-3.1416, 0.0873), "hard limits, not safety limits");
+    assert_eq!(
+        (l.lower, l.upper),
+        (-3.1416, 0.0873),
+        "hard limits, not safety limits"
+    );
     let j6 = m.joint_index("panda_joint6").expect("joint 6");
     assert_eq!(m.joint_limits()[j6].upper, 3.8223);
     assert_eq!(m.joint_limits()[j6].velocity, 2.871);

@@ -77,7 +77,8 @@ fn read_geometry(doc: &Document, ids: &HashMap<&str, Node>, g: Node) -> Res<Geom
     // <vertices id> -> offset of its positions in `out.positions`.
     let mut vertex_base: HashMap<&str, (u32, u32)> = HashMap::new();
     for v in children(mesh, "vertices") {
-        let Some(input) = children(v, "input").find(|i| i.attribute("semantic") == Some("POSITION"))
+        let Some(input) =
+            children(v, "input").find(|i| i.attribute("semantic") == Some("POSITION"))
         else {
             continue;
         };
@@ -165,7 +166,11 @@ fn read_geometry(doc: &Document, ids: &HashMap<&str, Node>, g: Node) -> Res<Geom
             // Fan (polygons, trifans) or strip (tristrips) triangulation.
             for t in 2..n {
                 let tri = if fan {
-                    [vert(idx, first)?, vert(idx, first + t - 1)?, vert(idx, first + t)?]
+                    [
+                        vert(idx, first)?,
+                        vert(idx, first + t - 1)?,
+                        vert(idx, first + t)?,
+                    ]
                 } else {
                     [
                         vert(idx, first + t - 2)?,
@@ -283,7 +288,8 @@ impl<'a, 'i> Walk<'_, 'a, 'i> {
             let g = self.ids.get(id).copied().ok_or_else(|| {
                 format!("<instance_geometry url=\"#{id}\">: no element with that id")
             })?;
-            self.geometries.insert(id, read_geometry(self.doc, self.ids, g)?);
+            self.geometries
+                .insert(id, read_geometry(self.doc, self.ids, g)?);
         }
         let g = &self.geometries[id];
         let base = self.out.vertices.len() as u32;
@@ -324,7 +330,8 @@ pub(super) fn parse(text: &str) -> Res<TriMesh> {
         allow_dtd: true,
         ..Default::default()
     };
-    let doc = Document::parse_with_options(text, opts).map_err(|e| format!("malformed XML: {e}"))?;
+    let doc =
+        Document::parse_with_options(text, opts).map_err(|e| format!("malformed XML: {e}"))?;
     let root = doc.root_element();
     if name(&root) != "COLLADA" {
         return Err(format!(
@@ -349,7 +356,9 @@ pub(super) fn parse(text: &str) -> Res<TriMesh> {
         if let Some(up) = child(asset, "up_axis").and_then(|u| u.text()) {
             let up = up.trim();
             if up != "Z_UP" {
-                notes.push(format!("up_axis {up} not applied (vertices used as written)"));
+                notes.push(format!(
+                    "up_axis {up} not applied (vertices used as written)"
+                ));
             }
         }
     }

@@ -93,7 +93,11 @@ fn check_mesh(m: &TriMesh) -> std::result::Result<(), String> {
         return Err(format!("non-finite vertex {p:?}"));
     }
     let n = m.vertices.len();
-    if let Some(t) = m.triangles.iter().find(|t| t.iter().any(|&i| i as usize >= n)) {
+    if let Some(t) = m
+        .triangles
+        .iter()
+        .find(|t| t.iter().any(|&i| i as usize >= n))
+    {
         return Err(format!("triangle {t:?} indexes past the {n} vertices"));
     }
     Ok(())

@@ -21,9 +21,18 @@ pub fn cube(h: f64) -> Mesh {
         })
         .collect();
     let t = vec![
-        [0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], // -z, +z
-        [0, 1, 4], [1, 5, 4], [2, 6, 3], [3, 6, 7], // -y, +y
-        [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5], // -x, +x
+        [0, 2, 1],
+        [1, 2, 3],
+        [4, 5, 6],
+        [5, 7, 6], // -z, +z
+        [0, 1, 4],
+        [1, 5, 4],
+        [2, 6, 3],
+        [3, 6, 7], // -y, +y
+        [0, 4, 2],
+        [2, 4, 6],
+        [1, 3, 5],
+        [3, 7, 5], // -x, +x
     ];
     (v, t)
 }
@@ -35,7 +44,11 @@ pub fn uv_sphere(r: f64, rings: u32, segments: u32) -> Mesh {
         let th = std::f64::consts::PI * f64::from(i) / f64::from(rings);
         for j in 0..segments {
             let ph = 2.0 * std::f64::consts::PI * f64::from(j) / f64::from(segments);
-            v.push(Point3::new(r * th.sin() * ph.cos(), r * th.sin() * ph.sin(), r * th.cos()));
+            v.push(Point3::new(
+                r * th.sin() * ph.cos(),
+                r * th.sin() * ph.sin(),
+                r * th.cos(),
+            ));
         }
     }
     v.push(Point3::new(0.0, 0.0, -r));
@@ -67,11 +80,19 @@ pub fn l_shape() -> Mesh {
         (0.0, 0.4),
     ];
     let n = outline.len() as u32;
-    let mut v: Vec<Point3<f64>> = outline.iter().map(|&(x, y)| Point3::new(x, y, 0.0)).collect();
+    let mut v: Vec<Point3<f64>> = outline
+        .iter()
+        .map(|&(x, y)| Point3::new(x, y, 0.0))
+        .collect();
     v.extend(outline.iter().map(|&(x, y)| Point3::new(x, y, 0.1)));
     // Caps: the L as two convex quads (0 1 2 3) and (0 3 4 5).
     let mut t = vec![[0, 2, 1], [0, 3, 2], [0, 4, 3], [0, 5, 4]];
-    t.extend([[n, n + 1, n + 2], [n, n + 2, n + 3], [n, n + 3, n + 4], [n, n + 4, n + 5]]);
+    t.extend([
+        [n, n + 1, n + 2],
+        [n, n + 2, n + 3],
+        [n, n + 3, n + 4],
+        [n, n + 4, n + 5],
+    ]);
     for i in 0..n {
         let j = (i + 1) % n;
         t.push([i, j, j + n]);
@@ -82,7 +103,10 @@ pub fn l_shape() -> Mesh {
 
 fn normal(v: &[Point3<f64>], t: &[u32; 3]) -> Vector3<f64> {
     let (a, b, c) = (v[t[0] as usize], v[t[1] as usize], v[t[2] as usize]);
-    (b - a).cross(&(c - a)).try_normalize(0.0).unwrap_or_else(Vector3::z)
+    (b - a)
+        .cross(&(c - a))
+        .try_normalize(0.0)
+        .unwrap_or_else(Vector3::z)
 }
 
 /// Writes a binary STL (its header starts with "solid", as many exporters write it).
@@ -92,7 +116,10 @@ pub fn write_binary_stl(path: &Path, v: &[Point3<f64>], t: &[[u32; 3]]) {
     b.extend_from_slice(&(t.len() as u32).to_le_bytes());
     for tri in t {
         let n = normal(v, tri);
-        for x in n.iter().chain(tri.iter().flat_map(|&i| v[i as usize].coords.iter())) {
+        for x in n
+            .iter()
+            .chain(tri.iter().flat_map(|&i| v[i as usize].coords.iter()))
+        {
             b.extend_from_slice(&(*x as f32).to_le_bytes());
         }
         b.extend_from_slice(&[0, 0]);
@@ -134,7 +161,10 @@ pub fn write_obj(path: &Path, v: &[Point3<f64>], t: &[[u32; 3]]) {
 /// a node with a `<matrix>` that scales by 1000 back and a `<translate>` of zero, with
 /// a normal input interleaved in `<p>`.
 pub fn write_dae(path: &Path, v: &[Point3<f64>], t: &[[u32; 3]]) {
-    let pos: Vec<String> = v.iter().map(|p| format!("{} {} {}", p.x, p.y, p.z)).collect();
+    let pos: Vec<String> = v
+        .iter()
+        .map(|p| format!("{} {} {}", p.x, p.y, p.z))
+        .collect();
     let mut p = String::new();
     for (k, tri) in t.iter().enumerate() {
         for &i in tri {
@@ -227,6 +257,9 @@ pub fn assert_hull_contains(hull: &[Point3<f64>], mesh: &[Point3<f64>], tol: f64
         .iter()
         .map(|p| distance(&planes, p))
         .fold(f64::NEG_INFINITY, f64::max);
-    assert!(worst <= tol, "a mesh vertex lies {worst:e} outside the hull");
+    assert!(
+        worst <= tol,
+        "a mesh vertex lies {worst:e} outside the hull"
+    );
     worst
 }
