@@ -80,6 +80,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     if let Some(r) = report {
         print!("{r}");
+        // Of which reading the files (the rest is the hull and the URDF).
+        let mut read = 0.0;
+        for w in &r.warnings {
+            if let kin_urdf::WarningKind::MeshHull { file, .. } = &w.kind {
+                let t0 = Instant::now();
+                let m = kin_urdf::mesh::read_mesh(file)?;
+                read += t0.elapsed().as_secs_f64();
+                let pts: Vec<parry3d_f64::math::Vector3> = m
+                    .vertices
+                    .iter()
+                    .map(|p| parry3d_f64::math::Vector3::new(p.x, p.y, p.z))
+                    .collect();
+                let t0 = Instant::now();
+                let _ = parry3d_f64::transformation::try_convex_hull(&pts);
+                println!(
+                    "parry hull alone: {:.2} ms",
+                    t0.elapsed().as_secs_f64() * 1e3
+                );
+            }
+        }
+        println!("reading the mesh files alone: {:.2} ms", read * 1e3);
     }
     println!(
         "{}: load with meshes, best of 5: {:.2} ms",

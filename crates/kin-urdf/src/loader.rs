@@ -155,13 +155,16 @@ pub(crate) fn check_inertia(link: &str, mass: f64, inertia: &Matrix3<f64>) -> Re
     Ok(())
 }
 
+/// The shapes made from one mesh file at one scale, and what to report for each use.
+type Converted = (Vec<Shape>, Vec<WarningKind>);
+
 /// Per-load state for mesh collision elements: options, package look-ups, and the
 /// shapes made from each (file, scale) so that a mesh used twice is read once.
 pub(crate) struct MeshCtx<'a> {
     opts: &'a LoadOptions,
     resolver: Resolver<'a>,
     base_dir: Option<&'a Path>,
-    cache: HashMap<(PathBuf, [u64; 3]), (Vec<Shape>, Vec<WarningKind>)>,
+    cache: HashMap<(PathBuf, [u64; 3]), Converted>,
     report: LoadReport,
 }
 
@@ -260,12 +263,7 @@ impl<'a> MeshCtx<'a> {
     }
 
     /// Reads and converts one mesh file: the shapes and what to report.
-    fn convert(
-        &self,
-        file: &Path,
-        format: MeshFormat,
-        scale: &Vector3<f64>,
-    ) -> Result<(Vec<Shape>, Vec<WarningKind>)> {
+    fn convert(&self, file: &Path, format: MeshFormat, scale: &Vector3<f64>) -> Result<Converted> {
         let m = mesh::read_mesh(file)?;
         let mut kinds: Vec<WarningKind> = m
             .notes

@@ -270,10 +270,12 @@ fn mbm_sphere_panda_has_59_spheres_and_hard_limits() {
     assert_eq!(m.dof(), 7, "fingers are fixed");
     let j4 = m.joint_index("panda_joint4").expect("joint 4");
     let l = m.joint_limits()[j4];
+    // The file's numbers exactly (the lower one is "-3.1416" as written, not pi).
+    let lower: f64 = "-3.1416".parse().expect("number");
     assert_eq!(
         (l.lower, l.upper),
-        (-3.1416, 0.0873),
-        "hard limits, not safety limits"
+        (lower, 0.0873),
+        "hard limits, not the safety controller's soft limits"
     );
     let j6 = m.joint_index("panda_joint6").expect("joint 6");
     assert_eq!(m.joint_limits()[j6].upper, 3.8223);
