@@ -1,5 +1,7 @@
 //! Loads a URDF with its collision meshes and prints the load report and the time it
-//! took; without arguments, a generated one-link URDF with a 10,000-triangle sphere STL.
+//! took; without arguments, a generated URDF with two 10,000-triangle STL meshes: a
+//! sphere (every vertex on the hull: the hull's worst case) and a bumpy sphere (about
+//! a third of the vertices on the hull, like a scanned or CAD part).
 //!
 //! `cargo run --release -p kin-urdf --example mesh_load -- [robot.urdf [package_root ...]]`
 //!
@@ -9,11 +11,13 @@
 use kin_urdf::{LoadOptions, MeshMode, RobotModel};
 use std::time::Instant;
 
-/// A UV sphere of radius `r` as binary STL bytes: `rings` x `segments` quads.
-fn sphere_stl(r: f32, rings: u32, segments: u32) -> (Vec<u8>, usize) {
+/// A UV sphere as binary STL bytes: `rings` x `segments` quads, the radius a function
+/// of the polar and azimuth angles.
+fn sphere_stl(radius: impl Fn(f32, f32) -> f32, rings: u32, segments: u32) -> (Vec<u8>, usize) {
     let p = |i: u32, j: u32| {
         let th = std::f32::consts::PI * i as f32 / rings as f32;
         let ph = 2.0 * std::f32::consts::PI * j as f32 / segments as f32;
+        let r = radius(th, ph);
         [
             r * th.sin() * ph.cos(),
             r * th.sin() * ph.sin(),
@@ -46,6 +50,50 @@ fn sphere_stl(r: f32, rings: u32, segments: u32) -> (Vec<u8>, usize) {
     (out, tris.len())
 }
 
+/// CPU time of this thread in seconds (Linux `/proc/thread-self/schedstat`), which
+/// other jobs on a shared machine do not inflate; wall time elsewhere.
+fn cpu_seconds(wall: Instant) -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or_else(|| wall.elapsed().as_secs_f64(), |ns| ns * 1e-9)
+}
+
+/// Seconds per call of `f` (CPU time where available), mean over 20 calls: the
+/// kernel updates a running thread's CPU time only every few milliseconds.
+fn per_call<T>(mut f: impl FnMut() -> T) -> (f64, T) {
+    let w = Instant::now();
+    let t0 = cpu_seconds(w);
+    let mut out = f();
+    for _ in 1..20 {
+        out = f();
+    }
+    ((cpu_seconds(w) - t0) / 20.0, out)
+}
+
+fn load(urdf: &std::path::Path, opts: &LoadOptions) -> Result<(), Box<dyn std::error::Error>> {
+    let (best, loaded) = per_call(|| RobotModel::from_urdf_file_with(urdf, opts));
+    let (_, report) = loaded?;
+    print!("{report}");
+    // Of which reading the files (the rest is the hull and the URDF).
+    let (read, r) = per_call(|| -> Result<(), kin_urdf::Error> {
+        for w in &report.warnings {
+            if let kin_urdf::WarningKind::MeshHull { file, .. } = &w.kind {
+                kin_urdf::mesh::read_mesh(file)?;
+            }
+        }
+        Ok(())
+    });
+    r?;
+    println!(
+        "{}: load with meshes, CPU time per load: {:.2} ms, of which reading the mesh files {:.2} ms",
+        urdf.display(),
+        best * 1e3,
+        read * 1e3
+    );
+    Ok(())
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let decompose = args.iter().any(|a| a == "--decompose");
@@ -54,58 +102,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if decompose {
         opts = opts.with_mesh_mode(MeshMode::Decompose(Default::default()));
     }
-    let urdf = if let Some(path) = args.first() {
+    if let Some(path) = args.first() {
         for root in &args[1..] {
             opts = opts.with_package_root(root);
         }
-        std::path::PathBuf::from(path)
-    } else {
-        let dir = std::env::temp_dir().join(format!("kin-urdf-mesh-load-{}", std::process::id()));
-        std::fs::create_dir_all(&dir)?;
-        let (stl, n) = sphere_stl(0.1, 71, 71);
-        std::fs::write(dir.join("sphere.stl"), stl)?;
-        let xml = "<robot name=\"ball\"><link name=\"ball\"><collision><geometry>\
-                   <mesh filename=\"sphere.stl\"/></geometry></collision></link></robot>";
-        std::fs::write(dir.join("ball.urdf"), xml)?;
-        println!("generated sphere.stl with {n} triangles");
-        dir.join("ball.urdf")
-    };
-    let mut best = f64::INFINITY;
-    let mut report = None;
-    for _ in 0..5 {
-        let t0 = Instant::now();
-        let (_, r) = RobotModel::from_urdf_file_with(&urdf, &opts)?;
-        best = best.min(t0.elapsed().as_secs_f64());
-        report = Some(r);
+        return load(std::path::Path::new(path), &opts);
     }
-    if let Some(r) = report {
-        print!("{r}");
-        // Of which reading the files (the rest is the hull and the URDF).
-        let mut read = 0.0;
-        for w in &r.warnings {
-            if let kin_urdf::WarningKind::MeshHull { file, .. } = &w.kind {
-                let t0 = Instant::now();
-                let m = kin_urdf::mesh::read_mesh(file)?;
-                read += t0.elapsed().as_secs_f64();
-                let pts: Vec<parry3d_f64::math::Vector3> = m
-                    .vertices
-                    .iter()
-                    .map(|p| parry3d_f64::math::Vector3::new(p.x, p.y, p.z))
-                    .collect();
-                let t0 = Instant::now();
-                let _ = parry3d_f64::transformation::try_convex_hull(&pts);
-                println!(
-                    "parry hull alone: {:.2} ms",
-                    t0.elapsed().as_secs_f64() * 1e3
-                );
-            }
-        }
-        println!("reading the mesh files alone: {:.2} ms", read * 1e3);
+    let dir = std::env::temp_dir().join(format!("kin-urdf-mesh-load-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let bumps = |th: f32, ph: f32| 0.1 * (1.0 + 0.1 * (6.0 * th).sin() * (5.0 * ph).cos());
+    for (name, stl) in [
+        ("sphere", sphere_stl(|_, _| 0.1, 71, 71)),
+        ("bumpy", sphere_stl(bumps, 71, 71)),
+    ] {
+        std::fs::write(dir.join(format!("{name}.stl")), &stl.0)?;
+        let xml = format!(
+            "<robot name=\"{name}\"><link name=\"{name}\"><collision><geometry>\
+             <mesh filename=\"{name}.stl\"/></geometry></collision></link></robot>"
+        );
+        let urdf = dir.join(format!("{name}.urdf"));
+        std::fs::write(&urdf, xml)?;
+        println!("generated {name}.stl: {} triangles", stl.1);
+        load(&urdf, &opts)?;
     }
-    println!(
-        "{}: load with meshes, best of 5: {:.2} ms",
-        urdf.display(),
-        best * 1e3
-    );
     Ok(())
 }

@@ -2,9 +2,10 @@
 //! roots, and the `ROS_PACKAGE_PATH` environment variable.
 //!
 //! In a search root, the package `NAME` is the root itself when its `package.xml` says
-//! `<name>NAME</name>`, the sub-directory called `NAME`, or a directory below the root
-//! (up to [`CRAWL_DEPTH`] levels) whose `package.xml` names `NAME`, as ROS finds
-//! packages.
+//! `<name>NAME</name>`, the sub-directory called `NAME`, or else a directory below the
+//! root (up to [`CRAWL_DEPTH`] levels) whose `package.xml` names `NAME`, as ROS finds
+//! packages. When a package is found in several places, the first one holding the
+//! requested file is used.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -84,7 +85,8 @@ impl PackagePath {
     }
 
     /// Every directory that is the package `name`: explicit mappings first, then per
-    /// root the root itself, `root/name`, and crawled `package.xml` matches.
+    /// root the root itself (its `package.xml` names it) and `root/name`, or, when
+    /// neither is, the crawled `package.xml` matches below the root.
     pub fn package_dirs(&self, name: &str) -> Vec<PathBuf> {
         let mut out: Vec<PathBuf> = self
             .packages
@@ -93,6 +95,7 @@ impl PackagePath {
             .map(|(_, d)| d.clone())
             .collect();
         for root in &self.roots {
+            let before = out.len();
             if package_xml_name(root).as_deref() == Some(name) {
                 out.push(root.clone());
             }
@@ -100,7 +103,10 @@ impl PackagePath {
             if direct.is_dir() {
                 out.push(direct);
             }
-            crawl(root, name, CRAWL_DEPTH, &mut out);
+            // Crawl only roots where the package is not found at the top.
+            if out.len() == before {
+                crawl(root, name, CRAWL_DEPTH, &mut out);
+            }
         }
         let mut seen = Vec::new();
         out.retain(|d| {

@@ -7,7 +7,8 @@ mod dae;
 use crate::{Error, Result};
 use nalgebra::{Point3, Vector3};
 use parry3d_f64::math::Vector3 as PVec;
-use std::collections::HashSet;
+use std::collections::HashMap;
+use std::hash::BuildHasherDefault;
 use std::path::Path;
 
 /// A mesh file format the loader reads.
@@ -126,23 +127,69 @@ fn parse_stl(bytes: &[u8]) -> std::result::Result<TriMesh, String> {
             bytes.len()
         ));
     }
-    let mesh = stl_io::read_stl(&mut std::io::Cursor::new(data))
-        .map_err(|e| format!("malformed STL: {e}"))?;
-    let vertices = mesh
-        .vertices
-        .iter()
-        .map(|v| Point3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2])))
-        .collect();
-    let triangles = mesh
-        .faces
-        .iter()
-        .map(|f| f.vertices.map(|i| i as u32))
-        .collect();
+    let mut cursor = std::io::Cursor::new(data);
+    let reader =
+        stl_io::create_stl_reader(&mut cursor).map_err(|e| format!("malformed STL: {e}"))?;
+    let mut corners: Vec<Point3<f64>> = Vec::with_capacity(3 * reader.size_hint().0);
+    for t in reader {
+        let t = t.map_err(|e| format!("malformed STL: {e}"))?;
+        corners.extend(
+            t.vertices
+                .iter()
+                .map(|v| Point3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2]))),
+        );
+    }
+    // STL stores three corners per triangle: merge equal ones.
+    let (vertices, index) = merge_equal(&corners);
+    let triangles = index.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
     Ok(TriMesh {
         vertices,
         triangles,
         notes: Vec::new(),
     })
+}
+
+/// The bits of a point, equal for equal points (+0.0 and -0.0 alike).
+fn key(p: &Point3<f64>) -> (u64, u64, u64) {
+    let b = |x: f64| (x + 0.0).to_bits();
+    (b(p.x), b(p.y), b(p.z))
+}
+
+/// A fast multiplicative hasher for point bits (the keys are not attacker-chosen
+/// in a way that matters: a bad file can only slow its own load down).
+#[derive(Default)]
+struct PointHasher(u64);
+
+impl std::hash::Hasher for PointHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.write_u64(u64::from(*b));
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(26) ^ x).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+    fn finish(&self) -> u64 {
+        self.0 ^ (self.0 >> 29)
+    }
+}
+
+/// The distinct points of `points` in first-occurrence order and, for each input
+/// point, the index of its distinct point.
+fn merge_equal(points: &[Point3<f64>]) -> (Vec<Point3<f64>>, Vec<u32>) {
+    let mut ids: HashMap<(u64, u64, u64), u32, BuildHasherDefault<PointHasher>> =
+        HashMap::with_capacity_and_hasher(points.len() / 2, Default::default());
+    let mut unique = Vec::with_capacity(points.len() / 2);
+    let index = points
+        .iter()
+        .map(|p| {
+            *ids.entry(key(p)).or_insert_with(|| {
+                unique.push(*p);
+                unique.len() as u32 - 1
+            })
+        })
+        .collect();
+    (unique, index)
 }
 
 fn parse_obj(bytes: &[u8]) -> std::result::Result<TriMesh, String> {
@@ -184,17 +231,15 @@ pub(crate) enum HullError {
 
 /// Distinct points of `vertices` (exact duplicates removed), each multiplied by `scale`.
 fn scaled_unique(vertices: &[Point3<f64>], scale: &Vector3<f64>) -> Vec<PVec> {
-    let mut seen = HashSet::with_capacity(vertices.len());
-    let mut out = Vec::with_capacity(vertices.len());
-    for v in vertices {
-        let p = [v.x * scale.x, v.y * scale.y, v.z * scale.z];
-        // +0.0 and -0.0 are the same point.
-        let key = p.map(|x| (x + 0.0).to_bits());
-        if seen.insert(key) {
-            out.push(PVec::new(p[0], p[1], p[2]));
-        }
-    }
-    out
+    let scaled: Vec<Point3<f64>> = vertices
+        .iter()
+        .map(|v| Point3::new(v.x * scale.x, v.y * scale.y, v.z * scale.z))
+        .collect();
+    merge_equal(&scaled)
+        .0
+        .iter()
+        .map(|p| PVec::new(p.x, p.y, p.z))
+        .collect()
 }
 
 /// Checks that the points span 3-D space: the smallest extent across the best-fit
@@ -265,6 +310,77 @@ fn bounding_box(points: &[PVec]) -> Vec<Point3<f64>> {
     out
 }
 
+/// Unit directions spread over the sphere (a Fibonacci lattice).
+fn directions(n: usize) -> Vec<PVec> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+            let r = (1.0 - z * z).sqrt();
+            let a = golden * i as f64;
+            PVec::new(r * a.cos(), r * a.sin(), z)
+        })
+        .collect()
+}
+
+/// The points that can be hull vertices: all but those strictly inside the hull of the
+/// extreme points along 64 directions (that hull lies inside the full one, so nothing
+/// on the full hull is lost). Quickhull's cost grows with the number of input points
+/// times the number of hull points; this removes most interior points cheaply.
+fn drop_interior(points: &[PVec]) -> Vec<PVec> {
+    if points.len() < 256 {
+        return points.to_vec();
+    }
+    let mut extreme: Vec<usize> = directions(64)
+        .iter()
+        .map(|d| {
+            let mut best = (f64::NEG_INFINITY, 0);
+            for (i, p) in points.iter().enumerate() {
+                let s = d.dot(*p);
+                if s > best.0 {
+                    best = (s, i);
+                }
+            }
+            best.1
+        })
+        .collect();
+    extreme.sort_unstable();
+    extreme.dedup();
+    let seed: Vec<PVec> = extreme.iter().map(|&i| points[i]).collect();
+    let Ok((v, faces)) = parry3d_f64::transformation::try_convex_hull(&seed) else {
+        return points.to_vec();
+    };
+    if v.len() < 4 {
+        return points.to_vec();
+    }
+    let c = v.iter().fold(PVec::ZERO, |a, p| a + *p) / v.len() as f64;
+    let extent = v.iter().map(|p| (*p - c).length()).fold(0.0, f64::max);
+    let eps = 1e-9 * extent;
+    // Outward planes n . x <= d of the seed hull.
+    let planes: Vec<(PVec, f64)> = faces
+        .iter()
+        .filter_map(|f| {
+            let [a, b, cc] = f.map(|i| v[i as usize]);
+            let n = (b - a).cross(cc - a);
+            let len = n.length();
+            if len <= 1e-12 * extent * extent {
+                return None;
+            }
+            let mut n = n / len;
+            if n.dot(c - a) > 0.0 {
+                n = -n;
+            }
+            Some((n, n.dot(a)))
+        })
+        .collect();
+    // The seed points lie on their own hull's boundary, so they are kept too.
+    points
+        .iter()
+        .copied()
+        .filter(|p| planes.iter().any(|(n, d)| n.dot(*p) >= d - eps))
+        .collect()
+}
+
 /// The convex hull of the mesh's vertices, each scaled by `scale`.
 pub(crate) fn hull(
     vertices: &[Point3<f64>],
@@ -272,7 +388,8 @@ pub(crate) fn hull(
 ) -> std::result::Result<Hull, HullError> {
     let pts = scaled_unique(vertices, scale);
     check_solid(&pts)?;
-    match parry3d_f64::transformation::try_convex_hull(&pts) {
+    let candidates = drop_interior(&pts);
+    match parry3d_f64::transformation::try_convex_hull(&candidates) {
         Ok((v, _)) if v.len() >= 4 => Ok(Hull {
             points: to_points(&v),
             bounding_box_fallback: false,
@@ -367,6 +484,44 @@ mod tests {
         let m = parse_mesh(&data, MeshFormat::Stl).unwrap();
         assert_eq!(m.vertices.len(), 3);
         assert_eq!(m.triangles.len(), 1);
+    }
+
+    #[test]
+    fn dropping_interior_points_keeps_the_hull() {
+        // Points in a ball, plus some on its surface (a cheap LCG, fixed seed).
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut pts = Vec::new();
+        while pts.len() < 3000 {
+            let p = PVec::new(next(), next(), next());
+            if p.length() <= 1.0 {
+                pts.push(if pts.len() % 10 == 0 {
+                    p.normalize()
+                } else {
+                    p
+                });
+            }
+        }
+        let kept = drop_interior(&pts);
+        assert!(
+            kept.len() < pts.len() / 2,
+            "{} of {} kept",
+            kept.len(),
+            pts.len()
+        );
+        let sorted = |v: Vec<PVec>| {
+            let mut k: Vec<[u64; 3]> = v.iter().map(|p| p.to_array().map(f64::to_bits)).collect();
+            k.sort_unstable();
+            k
+        };
+        let full = parry3d_f64::transformation::convex_hull(&pts).0;
+        let fast = parry3d_f64::transformation::convex_hull(&kept).0;
+        assert_eq!(sorted(full), sorted(fast));
     }
 
     #[test]
