@@ -1,6 +1,7 @@
 //! A small COLLADA reader: the vertex positions and triangles of every geometry that
-//! the scene instantiates, with the nodes' transforms and the document's unit applied.
-//! Materials, normals, texture coordinates, animation and skinning are ignored.
+//! the scene instantiates (directly, through `<instance_node>`, or as a skinned mesh in
+//! its bind pose), with the nodes' transforms and the document's unit applied.
+//! Materials, normals, texture coordinates and animation are ignored.
 
 use super::TriMesh;
 use nalgebra::{Matrix4, Point3, Rotation3, Unit, Vector3};
@@ -302,6 +303,35 @@ impl<'a, 'i> Walk<'_, 'a, 'i> {
         Ok(())
     }
 
+    /// A skinned (or morphed) mesh: its source geometry in the bind pose.
+    fn controller(&mut self, inst: &Node<'a, 'i>, m: &Matrix4<f64>) -> Res<()> {
+        let id = url_id(inst.attribute("url").unwrap_or(""));
+        let Some(&ctrl) = self.ids.get(id) else {
+            return Err(format!(
+                "line {}: <instance_controller url=\"#{id}\">: no element with that id",
+                line(self.doc, inst)
+            ));
+        };
+        let Some(skin) = ctrl
+            .children()
+            .find(|c| c.is_element() && matches!(name(c), "skin" | "morph"))
+        else {
+            return Ok(());
+        };
+        let mut bind = Matrix4::identity();
+        if let Some(b) = child(skin, "bind_shape_matrix") {
+            let v = floats(self.doc, &b)?;
+            if v.len() == 16 {
+                bind = Matrix4::from_row_slice(&v);
+            }
+        }
+        self.out.notes.push(format!(
+            "line {}: controller `{id}`: the mesh in its bind pose",
+            line(self.doc, inst)
+        ));
+        self.add(url_id(skin.attribute("source").unwrap_or("")), &(m * bind))
+    }
+
     fn node(&mut self, n: Node<'a, 'i>, parent: &Matrix4<f64>, depth: usize) -> Res<()> {
         if depth > 64 {
             return Err("node hierarchy deeper than 64 (an <instance_node> cycle?)".to_owned());
@@ -311,6 +341,7 @@ impl<'a, 'i> Walk<'_, 'a, 'i> {
             match name(&c) {
                 "instance_geometry" => self.add(url_id(c.attribute("url").unwrap_or("")), &m)?,
                 "node" => self.node(c, &m, depth + 1)?,
+                "instance_controller" => self.controller(&c, &m)?,
                 "instance_node" => {
                     let id = url_id(c.attribute("url").unwrap_or(""));
                     if let Some(&target) = self.ids.get(id) {
@@ -428,6 +459,26 @@ mod tests {
         assert_eq!(m.triangles.len(), 3);
         assert!((m.vertices[1] - Point3::new(1.01, 0.0, 0.0)).norm() < 1e-12);
         assert_eq!(m.notes.len(), 1, "{:?}", m.notes);
+    }
+
+    #[test]
+    fn skinned_mesh_in_its_bind_pose() {
+        let skinned = TRI
+            .replace(
+                "<library_visual_scenes>",
+                r##"<library_controllers><controller id="c"><skin source="#g">
+                <bind_shape_matrix>1 0 0 0 0 1 0 5 0 0 1 0 0 0 0 1</bind_shape_matrix>
+                </skin></controller></library_controllers><library_visual_scenes>"##,
+            )
+            .replace(
+                r##"<instance_geometry url="#g"/>"##,
+                r##"<instance_controller url="#c"/>"##,
+            );
+        let m = parse(&skinned).unwrap();
+        assert_eq!(m.vertices.len(), 4);
+        // Translated 100 in x by the node, 5 in y by the bind shape, then cm -> m.
+        assert!((m.vertices[0] - Point3::new(1.0, 0.05, 0.0)).norm() < 1e-12);
+        assert_eq!(m.notes.len(), 2, "{:?}", m.notes);
     }
 
     #[test]
