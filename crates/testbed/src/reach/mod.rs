@@ -23,7 +23,7 @@ pub use train::{Evaluation, Table, TableRow, evaluate, fixed_spin_accuracy, trai
 use crate::Progress;
 use anyhow::{Context, Result, bail};
 use feasibility_svm::{Encoding, ReachPredictor};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tamp_planner::scene::Scene;
 
@@ -38,10 +38,10 @@ pub fn run(args: &TrainOptions, root: &Path, progress: &dyn Progress) -> Result<
         "panda" => vec!["panda"],
         other => bail!("unknown robot `{other}` (indy7, panda or all)"),
     };
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| root.join("assets/models"));
+    if args.models.is_some() && !args.test_only {
+        bail!("--models names the models a --test-only run tests; a training writes into --out");
+    }
+    let (out, models) = output_folders(args, root);
     let data_dir = args
         .data_dir
         .clone()
@@ -57,7 +57,7 @@ pub fn run(args: &TrainOptions, root: &Path, progress: &dyn Progress) -> Result<
             setup.ball.radius,
             setup.ball.centre.as_slice()
         );
-        let model_path = out.join(format!("{name}-reach.json"));
+        let model_path = models.join(format!("{name}-reach.json"));
         if args.test_only {
             let text = std::fs::read_to_string(&model_path)
                 .with_context(|| format!("reading `{}`", model_path.display()))?;
@@ -192,7 +192,36 @@ pub fn run(args: &TrainOptions, root: &Path, progress: &dyn Progress) -> Result<
         serde_json::to_string_pretty(&Table { robots: &rows })?,
     )?;
     eprintln!("wrote {}", table_path.display());
+    if let Some(json) = &args.json {
+        if let Some(dir) = json.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)?;
+        }
+        std::fs::write(
+            json,
+            serde_json::to_string_pretty(&Table { robots: &rows })?,
+        )
+        .with_context(|| format!("writing `{}`", json.display()))?;
+        eprintln!("wrote {}", json.display());
+    }
     Ok(rows)
+}
+
+/// Where a run writes (the table, and the models when it trains) and where its models
+/// are: a training writes its models into `--out` (default `assets/models`); a test
+/// reads them from `--models` (default `assets/models`) and writes only its table, into
+/// `--out` (default `target/train-svm/test-only`).
+fn output_folders(args: &TrainOptions, root: &Path) -> (PathBuf, PathBuf) {
+    let committed = root.join("assets/models");
+    if args.test_only {
+        let out = args
+            .out
+            .clone()
+            .unwrap_or_else(|| root.join("target/train-svm/test-only"));
+        (out, args.models.clone().unwrap_or(committed))
+    } else {
+        let out = args.out.clone().unwrap_or(committed);
+        (out.clone(), out)
+    }
 }
 
 #[cfg(test)]

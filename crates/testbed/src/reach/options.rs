@@ -25,13 +25,22 @@ pub struct TrainOptions {
     /// Seed of the pose sampler, the labeller and the folds.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Where the models and table1.json go.
+    /// Where the models and table1.json go (default `assets/models`); with
+    /// `--test-only`, where table1-test-only.json goes (default
+    /// `target/train-svm/test-only`): a test never writes into `--models`.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// With `--test-only`: the folder of the models to test (default `assets/models`).
+    #[arg(long)]
+    pub models: Option<PathBuf>,
+    /// Also write Table 1 as JSON to this file.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
     /// Where the labelled poses (resumable) and the CSV datasets go.
     #[arg(long)]
     pub data_dir: Option<PathBuf>,
-    /// Label fresh poses and report the committed model's accuracy; no training.
+    /// Label fresh poses and report the models' accuracy (`--models`); no training,
+    /// nothing written but the table.
     #[arg(long)]
     pub test_only: bool,
     /// Samples used for the encoding comparison and the coarse grid (the fine grid

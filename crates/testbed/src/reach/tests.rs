@@ -97,6 +97,8 @@ fn labeller_accepts_poses_of_valid_configurations() -> Result<()> {
         extra_samples: 0,
         seed: 1,
         out: None,
+        models: None,
+        json: None,
         data_dir: None,
         test_only: false,
         cv_subsample: 0,
@@ -444,5 +446,41 @@ fn feature_map_of_the_indy7_puts_the_first_axis_on_base_z() -> Result<()> {
     for (a, b) in f1.to_array().iter().zip(f2.to_array()) {
         assert!((a - b).abs() < 1e-9, "{f1:?} {f2:?}");
     }
+    Ok(())
+}
+
+#[test]
+fn a_test_only_run_reads_the_models_and_writes_elsewhere() -> Result<()> {
+    let root = Path::new("/repo");
+    let committed = root.join("assets/models");
+    let train = TrainOptions::default();
+    assert_eq!(
+        output_folders(&train, root),
+        (committed.clone(), committed.clone())
+    );
+    let test = TrainOptions {
+        test_only: true,
+        ..TrainOptions::default()
+    };
+    let (out, models) = output_folders(&test, root);
+    assert_eq!(models, committed);
+    assert_eq!(out, root.join("target/train-svm/test-only"));
+    let test = TrainOptions {
+        test_only: true,
+        models: Some("/elsewhere/models".into()),
+        out: Some("/elsewhere/table".into()),
+        ..TrainOptions::default()
+    };
+    assert_eq!(
+        output_folders(&test, root),
+        ("/elsewhere/table".into(), "/elsewhere/models".into())
+    );
+    // --models belongs to a test: a training with it is an error, before any work
+    let train = TrainOptions {
+        models: Some("/elsewhere/models".into()),
+        ..TrainOptions::default()
+    };
+    let err = run(&train, root, &crate::NoProgress).expect_err("refused");
+    assert!(format!("{err:#}").contains("--models"), "{err:#}");
     Ok(())
 }
