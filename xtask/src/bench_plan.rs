@@ -11,9 +11,7 @@ use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Duration;
 use tamp_core::MotionPlanner;
-use tamp_planner::{
-    RuleSwitches, TaskPlanner, TaskPlannerConfig, TaskSpec, TrapezoidTimer, random_obstacles,
-};
+use tamp_planner::{RuleSwitches, TaskPlanner, TaskPlannerConfig, TaskSpec, random_obstacles};
 use testbed::Testbed;
 use testbed::bed::{mix, motion_planners};
 use testbed::census::census;
@@ -168,14 +166,8 @@ pub fn run(args: Args) -> Result<()> {
                     },
                     ..defaults
                 };
-                let planner = TaskPlanner::new(
-                    &spec,
-                    bed.arm_models(prediction),
-                    &geometry,
-                    &strip,
-                    &TrapezoidTimer,
-                    config,
-                );
+                let planner =
+                    TaskPlanner::new(&spec, bed.arm_models(prediction), &geometry, &strip, config);
                 let [mut w, mut g] = motion_planners(&bed)?;
                 let mut motions: [&mut dyn MotionPlanner; 2] = [&mut w, &mut g];
                 let mut rng =

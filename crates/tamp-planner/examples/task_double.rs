@@ -13,9 +13,7 @@ use tamp_core::Kinematics;
 use tamp_planner::task_double::{
     DoubleStripPlanner, DoubleWorld, FreeFlyer, StraightLinePlanner, double_spec,
 };
-use tamp_planner::{
-    ArmId, ArmModels, SegmentKind, TaskPlanner, TaskPlannerConfig, Transition, TrapezoidTimer,
-};
+use tamp_planner::{ArmId, ArmModels, SegmentKind, TaskPlanner, TaskPlannerConfig, Transition};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seed: u64 = std::env::args().nth(1).map_or(Ok(1), |s| s.parse())?;
@@ -40,7 +38,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         [arm, arm],
         &world,
         &strip,
-        &TrapezoidTimer,
         TaskPlannerConfig::default(),
     );
     let mut wiper = StraightLinePlanner {
@@ -80,17 +77,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     SegmentKind::Wipe { .. } => "wipe",
                     SegmentKind::Retreat { .. } => "retreat",
                 };
-                format!("{} {kind} {:.2} s", s.arm.name(), s.duration())
+                format!("{} {kind} {} waypoints", s.arm.name(), s.path.len())
             })
             .collect();
         println!("step {i:2}: {what:14} [{}]", segs.join(", "));
     }
     let s = &plan.stats;
     println!(
-        "plan: {} steps, {} obstacle moves, {:.1} s of motion; search {:.1} ms, {} nodes, {} motion plans ({} found), prunes: swept box {}, object/tool {}",
+        "plan: {} steps, {} obstacle moves, {} waypoints; search {:.1} ms, {} nodes, {} motion plans ({} found), prunes: swept box {}, object/tool {}",
         plan.steps.len(),
         plan.obstacle_moves(),
-        plan.segments().map(|s| s.duration()).sum::<f64>(),
+        plan.segments().map(|s| s.path.len()).sum::<usize>(),
         s.time.as_secs_f64() * 1e3,
         s.nodes,
         s.motion_plans,

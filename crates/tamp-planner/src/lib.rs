@@ -11,7 +11,7 @@ mod state;
 pub mod task_double;
 
 pub use from_scene::{SceneTaskError, random_obstacles};
-pub use interfaces::{PathTimer, StripPlanner, TaskGeometry, TrapezoidTimer, trapezoid_time};
+pub use interfaces::{StripPlanner, TaskGeometry};
 pub use planner::{
     ArmModels, FailureCause, KindStats, PlanStep, RuleStats, RuleSwitches, Segment, SegmentKind,
     TaskError, TaskPlan, TaskPlanner, TaskPlannerConfig, TaskStats,

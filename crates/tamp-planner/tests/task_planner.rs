@@ -9,7 +9,7 @@ use tamp_planner::task_double::{
 };
 use tamp_planner::{
     ArmId, FailureCause, ObstacleState, RuleSwitches, TaskError, TaskGeometry, TaskPlan,
-    TaskPlanner, TaskPlannerConfig, TaskSpec, Transition, TrapezoidTimer,
+    TaskPlanner, TaskPlannerConfig, TaskSpec, Transition,
 };
 
 fn plan(
@@ -23,7 +23,7 @@ fn plan(
     let strip = DoubleStripPlanner {
         base: spec.arms[ArmId::Wiper.index()].base,
     };
-    let planner = TaskPlanner::new(spec, [arm, arm], &world, &strip, &TrapezoidTimer, config);
+    let planner = TaskPlanner::new(spec, [arm, arm], &world, &strip, config);
     let mut wiper = StraightLinePlanner {
         limits: flyer.joint_limits().to_vec(),
     };
@@ -71,8 +71,8 @@ fn check_plan(plan: &TaskPlan, world: &DoubleWorld) {
             }
         }
         for seg in &step.segments {
-            assert_eq!(seg.path.len(), seg.times.len());
-            assert!(seg.times.windows(2).all(|w| w[1] >= w[0]));
+            assert!(seg.path.len() >= 2, "a motion of fewer than two waypoints");
+            assert_eq!(seg.arm, step.transition.arm());
         }
         state = step.state.clone();
     }

@@ -26,7 +26,7 @@ use tamp_core::planning::BoxSampler;
 use tamp_core::{FeasibilityPredictor, Kinematics, MotionPlanner, Pose, Shape};
 use tamp_planner::scene::{RobotRole, Scene, WiperTool};
 use tamp_planner::{ArmId, ArmModels, TaskSpec};
-use tamp_planner::{RuleSwitches, TaskPlan, TaskPlanner, TaskPlannerConfig, TrapezoidTimer};
+use tamp_planner::{RuleSwitches, TaskPlan, TaskPlanner, TaskPlannerConfig};
 
 /// How much smaller than the truth obstacles are modelled on every side (m).
 pub const OBSTACLE_SHRINK: f64 = 0.001;
@@ -266,14 +266,7 @@ impl Testbed {
             rules: RuleSwitches::ALL,
             ..Default::default()
         };
-        let planner = TaskPlanner::new(
-            spec,
-            bed.arm_models(true),
-            &geometry,
-            strip,
-            &TrapezoidTimer,
-            config,
-        );
+        let planner = TaskPlanner::new(spec, bed.arm_models(true), &geometry, strip, config);
         let [mut w, mut g] = motion_planners(bed).map_err(|e| format!("{e:#}"))?;
         let mut motions: [&mut dyn MotionPlanner; 2] = [&mut w, &mut g];
         planner

@@ -4,7 +4,7 @@
 //! simulation and scored. [`TrialReport`] is a trial's row of `results.json`,
 //! [`Summary`] the rows' figures (paper Table 3).
 
-use crate::exec::{self, ExecConfig, ExecResult, Executor, Faults};
+use crate::exec::{self, ExecConfig, ExecResult, Executor, Faults, WIPE_SPEED};
 use crate::{StripAdapter, Testbed};
 use anyhow::{Context, Result};
 use nalgebra::Vector3;
@@ -12,7 +12,7 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
 use std::time::Instant;
-use tamp_planner::{TaskPlan, TaskPlannerConfig, TaskSpec, random_obstacles};
+use tamp_planner::{TaskPlan, TaskSpec, random_obstacles};
 
 /// How the trials are run.
 #[derive(Debug, Clone)]
@@ -241,7 +241,7 @@ pub fn run_trial(
     }
     let exec_cfg = ExecConfig {
         force: cfg.force,
-        wipe_speed: TaskPlannerConfig::default().wipe_speed,
+        wipe_speed: WIPE_SPEED,
         speed_scale: cfg.speed_scale,
         record_hz: cfg.record_hz,
         faults: cfg.faults,

@@ -5,9 +5,9 @@
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
-use tamp_planner::{ObstacleSpec, TaskPlan, TaskPlannerConfig, TaskSpec, Transition};
+use tamp_planner::{ObstacleSpec, TaskPlan, TaskSpec, Transition};
 use testbed::Testbed;
-use testbed::exec::{ExecConfig, ExecResult, Executor, Faults};
+use testbed::exec::{ExecConfig, ExecResult, Executor, Faults, WIPE_SPEED};
 
 fn bed() -> Testbed {
     let root = testbed::repo_root();
@@ -21,7 +21,7 @@ fn bed() -> Testbed {
 fn config() -> ExecConfig {
     ExecConfig {
         force: 10.0,
-        wipe_speed: TaskPlannerConfig::default().wipe_speed,
+        wipe_speed: WIPE_SPEED,
         speed_scale: 0.3,
         record_hz: 5.0,
         faults: Faults::default(),

@@ -8,7 +8,7 @@ use std::time::Duration;
 use tamp_planner::grasp::{GraspParams, grasp_modes, grasp_pose};
 use tamp_planner::{
     ObstacleState, TaskError, TaskGeometry, TaskPlan, TaskPlanner, TaskPlannerConfig, TaskSpec,
-    TaskState, Transition, TrapezoidTimer, random_obstacles,
+    TaskState, Transition, random_obstacles,
 };
 use testbed::Testbed;
 use testbed::bed::motion_planners;
@@ -30,14 +30,7 @@ fn plan(bed: &Testbed, spec: &TaskSpec, timeout: f64, seed: u64) -> Result<TaskP
         timeout: Duration::from_secs_f64(timeout),
         ..Default::default()
     };
-    let planner = TaskPlanner::new(
-        spec,
-        bed.arm_models(true),
-        &geometry,
-        &strip,
-        &TrapezoidTimer,
-        config,
-    );
+    let planner = TaskPlanner::new(spec, bed.arm_models(true), &geometry, &strip, config);
     let [mut w, mut g] = motion_planners(bed).expect("planners");
     let mut rng = Pcg64Mcg::seed_from_u64(seed);
     let result = planner.plan(&mut [&mut w, &mut g], &mut rng);
@@ -73,7 +66,7 @@ fn plans_with_three_obstacles_are_valid_end_to_end_and_deterministic() {
         }
         for seg in &step.segments {
             assert_eq!(seg.arm, step.transition.arm());
-            assert!(seg.times.windows(2).all(|w| w[1] >= w[0]));
+            assert!(seg.path.len() >= 2, "a motion of fewer than two waypoints");
         }
         state = step.state.clone();
     }
@@ -158,7 +151,7 @@ fn the_failing_three_obstacle_scene_is_a_true_deadlock() {
 
 #[test]
 fn the_deadlocked_scene_is_solved_with_a_push_and_executed() {
-    use testbed::exec::{ExecConfig, Executor, Faults};
+    use testbed::exec::{ExecConfig, Executor, Faults, WIPE_SPEED};
     // `bench-plan --trials 100 --obstacles 3`'s job 99 (see the test above): no
     // pick-and-place plan exists; a push frees it
     let bed = bed();
@@ -177,14 +170,7 @@ fn the_deadlocked_scene_is_solved_with_a_push_and_executed() {
             push,
             ..Default::default()
         };
-        let planner = TaskPlanner::new(
-            &spec,
-            bed.arm_models(true),
-            &geometry,
-            &strip,
-            &TrapezoidTimer,
-            config,
-        );
+        let planner = TaskPlanner::new(&spec, bed.arm_models(true), &geometry, &strip, config);
         let [mut w, mut g] = motion_planners(&bed).expect("planners");
         let mut rng = Pcg64Mcg::seed_from_u64(7);
         let r = planner.plan(&mut [&mut w, &mut g], &mut rng);
@@ -212,7 +198,7 @@ fn the_deadlocked_scene_is_solved_with_a_push_and_executed() {
     // every box ends where the plan put it, every strip wiped
     let cfg = ExecConfig {
         force: 10.0,
-        wipe_speed: TaskPlannerConfig::default().wipe_speed,
+        wipe_speed: WIPE_SPEED,
         speed_scale: 0.3,
         record_hz: 5.0,
         faults: Faults::default(),

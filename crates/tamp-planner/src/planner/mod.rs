@@ -20,7 +20,7 @@
 //! the hand clear of the rest at the start and end of the push, reachability.
 
 use crate::grasp::{GraspMode, GraspParams, grasp_modes, grasp_pose};
-use crate::interfaces::{PathTimer, StripPlanner, TaskGeometry};
+use crate::interfaces::{StripPlanner, TaskGeometry};
 use crate::spec::{ArmId, TaskSpec};
 use crate::state::{ObstacleState, TaskState, Transition};
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
@@ -105,8 +105,6 @@ pub struct TaskPlannerConfig {
     pub greedy: f64,
     /// Rules that run.
     pub rules: RuleSwitches,
-    /// Tool speed along a strip (m/s).
-    pub wipe_speed: f64,
     /// Cap on the number of tree nodes.
     pub max_nodes: usize,
     /// Whether push transitions are sampled (only where grasps of an obstacle that
@@ -136,7 +134,6 @@ impl Default for TaskPlannerConfig {
             ik_attempts: 2,
             greedy: 0.7,
             rules: RuleSwitches::ALL,
-            wipe_speed: 0.1,
             max_nodes: 100_000,
             push: true,
             push_height: 0.03,
@@ -241,16 +238,8 @@ pub struct Segment {
     /// What the motion does.
     pub kind: SegmentKind,
     /// Joint waypoints; consecutive ones are joined by validated straight segments.
+    /// Untimed: whoever executes the plan times it under its own limits and speeds.
     pub path: Vec<Vec<f64>>,
-    /// Time of each waypoint from the segment's start (s).
-    pub times: Vec<f64>,
-}
-
-impl Segment {
-    /// Duration (s).
-    pub fn duration(&self) -> f64 {
-        self.times.last().copied().unwrap_or(0.0)
-    }
 }
 
 /// One transition of the plan with its motions and the state it leads to.
@@ -400,19 +389,17 @@ pub struct TaskPlanner<'a> {
     arms: [ArmModels<'a>; 2],
     geometry: &'a dyn TaskGeometry,
     strip_planner: &'a dyn StripPlanner,
-    timer: &'a dyn PathTimer,
     config: TaskPlannerConfig,
 }
 
 impl<'a> TaskPlanner<'a> {
     /// A planner for `spec` with the arms' models (indexed by [`ArmId::index`]), the
-    /// world's geometry, a constrained strip planner and a path timer.
+    /// world's geometry and a constrained strip planner.
     pub fn new(
         spec: &'a TaskSpec,
         arms: [ArmModels<'a>; 2],
         geometry: &'a dyn TaskGeometry,
         strip_planner: &'a dyn StripPlanner,
-        timer: &'a dyn PathTimer,
         config: TaskPlannerConfig,
     ) -> Self {
         Self {
@@ -420,7 +407,6 @@ impl<'a> TaskPlanner<'a> {
             arms,
             geometry,
             strip_planner,
-            timer,
             config,
         }
     }

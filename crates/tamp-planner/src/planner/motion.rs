@@ -65,32 +65,7 @@ impl TaskPlanner<'_> {
     }
 
     pub(super) fn segment(&self, arm: ArmId, kind: SegmentKind, path: Vec<Vec<f64>>) -> Segment {
-        let limits = self.arms[arm.index()].kinematics.joint_limits();
-        let times = match kind {
-            SegmentKind::Wipe { .. } => {
-                // constant tool speed along the strip
-                let mut t = vec![0.0];
-                let mut prev = self.tool_pose(arm, &path[0]);
-                for q in &path[1..] {
-                    let cur = self.tool_pose(arm, q);
-                    let d = match (&prev, &cur) {
-                        (Some(a), Some(b)) => (b.translation.vector - a.translation.vector).norm(),
-                        _ => 0.0,
-                    };
-                    let last = t.last().copied().unwrap_or(0.0);
-                    t.push(last + d / self.config.wipe_speed);
-                    prev = cur;
-                }
-                t
-            }
-            _ => self.timer.time_path(&path, limits),
-        };
-        Segment {
-            arm,
-            kind,
-            path,
-            times,
-        }
+        Segment { arm, kind, path }
     }
 
     /// Plans the motions of a transition; `None` when no motion was found.

@@ -1,7 +1,6 @@
 //! The search's guidance on the closed-form double world: goal states hold
 //! nothing, obstacles off the strips are left alone, grasp modes by face.
 use super::*;
-use crate::TrapezoidTimer;
 use crate::task_double::{
     DoubleStripPlanner, DoubleWorld, FreeFlyer, StraightLinePlanner, double_spec,
 };
@@ -24,7 +23,7 @@ fn plan_in(
     let strip = DoubleStripPlanner {
         base: spec.arms[ArmId::Wiper.index()].base,
     };
-    let planner = TaskPlanner::new(spec, [arm, arm], geometry, &strip, &TrapezoidTimer, config);
+    let planner = TaskPlanner::new(spec, [arm, arm], geometry, &strip, config);
     let mut wiper = StraightLinePlanner {
         limits: flyer.joint_limits().to_vec(),
     };
@@ -137,7 +136,6 @@ fn places_keep_room_for_the_fingers_around_obstacles_still_to_move() {
         [arm, arm],
         &world,
         &strip,
-        &TrapezoidTimer,
         TaskPlannerConfig::default(),
     );
     let mut state = TaskState::initial(&spec);
@@ -189,7 +187,6 @@ fn grasp_modes_follow_the_face_directions() {
         [arm, arm],
         &world,
         &strip,
-        &TrapezoidTimer,
         TaskPlannerConfig::default(),
     );
     let state = TaskState::initial(&spec);

@@ -71,7 +71,8 @@ mod types;
 /// The dynamics a simulated arm runs on: the model with the plant's mass error.
 type PlantModel = MassScaled<RobotModel>;
 pub use types::{
-    Collision, ExecConfig, ExecResult, Faults, Move, POWDER_EVERY, Snapshot, StripLog, dirt_grid,
+    Collision, ExecConfig, ExecResult, Faults, Move, POWDER_EVERY, Snapshot, StripLog, WIPE_SPEED,
+    dirt_grid,
 };
 
 struct ArmSim {

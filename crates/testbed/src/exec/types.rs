@@ -20,6 +20,9 @@ pub struct Faults {
     pub mass_error: f64,
 }
 
+/// The pad's speed along a strip (m/s) that the test bed's commands wipe at.
+pub const WIPE_SPEED: f64 = 0.1;
+
 /// Execution settings.
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 pub struct ExecConfig {
