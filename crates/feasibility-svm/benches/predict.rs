@@ -5,7 +5,8 @@
 //! only those the fast path answers alone; the feature encoding alone).
 //!
 //! `fast_f32` and `pose_to_answer` take the run-time dispatch's path (on an
-//! AVX2-only CPU the AVX2 + FMA kernel, with AVX-512 that kernel); the `_portable`
+//! AVX2-only CPU the AVX2 + FMA kernel, with AVX-512 that kernel); `_avx2` the AVX2
+//! kernel on any CPU that has it (what an AVX2-only CPU runs); the `_portable`
 //! entries the portable lane loops through pulp's dispatch (what AVX2-only CPUs
 //! ran before the AVX2 kernel), `_baseline` the baseline target, side by side.
 
@@ -98,6 +99,15 @@ fn bench(c: &mut Criterion) {
                 black_box(p.predict(black_box(&poses[i])))
             })
         });
+        // The path an AVX2-only CPU takes, also measured where AVX-512 would win.
+        if Backend::Avx2.is_available() {
+            g.bench_function(BenchmarkId::new("pose_to_answer_avx2", &id), |b| {
+                b.iter(|| {
+                    i = (i + 1) % poses.len();
+                    black_box(p.predict_certified_on(black_box(&poses[i]), Backend::Avx2))
+                })
+            });
+        }
         g.bench_function(BenchmarkId::new("pose_to_answer_portable", &id), |b| {
             b.iter(|| {
                 i = (i + 1) % poses.len();

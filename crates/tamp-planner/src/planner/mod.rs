@@ -120,6 +120,12 @@ pub struct TaskPlannerConfig {
     pub push_finger_radius: f64,
     /// Range of the push distance (m).
     pub push_distance: [f64; 2],
+    /// A wipe's targets are fixed (the strip does not move), so a reachability
+    /// prediction that calls them unreachable would prune that wipe forever: after
+    /// this many such prunes of one strip the next wipe of it is motion-planned
+    /// without the prediction (and again after as many more), so that a wrong
+    /// prediction costs time, never the plan. 0: never.
+    pub prediction_retry: u64,
 }
 
 impl Default for TaskPlannerConfig {
@@ -140,6 +146,7 @@ impl Default for TaskPlannerConfig {
             push_finger_offset: 0.0513,
             push_finger_radius: 0.017,
             push_distance: [0.02, 0.06],
+            prediction_retry: 8,
         }
     }
 }
@@ -172,6 +179,9 @@ pub struct TaskStats {
     pub object_tool: RuleStats,
     /// Robot-scope rule.
     pub robot_scope: RuleStats,
+    /// Wipes motion-planned without the prediction after
+    /// [`TaskPlannerConfig::prediction_retry`] prunes of their strip by it.
+    pub prediction_retries: u64,
     /// Time in motion planning (IK, free and constrained motions).
     pub motion_time: Duration,
     /// Motion planning per transition kind, in the order grasp, place, wipe, home.
@@ -367,6 +377,8 @@ struct Progress {
     grasp_clear: Vec<u64>,
     place_passed: Vec<u64>,
     strip_wiped: Vec<u64>,
+    /// Per strip, the robot-scope prunes of its wipe since its last retry.
+    strip_predicted_out: Vec<u64>,
 }
 
 impl Progress {
@@ -539,6 +551,7 @@ impl<'a> TaskPlanner<'a> {
             grasp_clear: vec![0; self.spec.obstacles.len()],
             place_passed: vec![0; self.spec.obstacles.len()],
             strip_wiped: vec![0; self.spec.strips.len()],
+            strip_predicted_out: vec![0; self.spec.strips.len()],
         };
         let blocking = self.blocking_of(&initial);
         let mut nodes = vec![Node {

@@ -114,6 +114,20 @@ impl TaskPlanner<'_> {
                 .all(|p| pred.predict(&(base_inv * p)).feasible);
             record(&mut stats.robot_scope, t0, ok, true);
             if !ok {
+                // a wipe's targets never change: retry it now and then without the
+                // prediction, so that a wrong "unreachable" cannot lose the plan
+                let retry = self.config.prediction_retry;
+                if let Transition::Wipe { strip, .. } = t
+                    && retry > 0
+                {
+                    let n = &mut progress.strip_predicted_out[*strip];
+                    *n += 1;
+                    if *n > retry {
+                        *n = 0;
+                        stats.prediction_retries += 1;
+                        return true;
+                    }
+                }
                 return false;
             }
         }

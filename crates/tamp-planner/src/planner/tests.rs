@@ -399,3 +399,81 @@ fn two_boxed_in_obstacles_are_freed_by_a_push() {
         assert!(first_push < first_grasp, "seed {seed}");
     }
 }
+
+/// Calls the tool poses at the ends of one strip unreachable (wrongly: the double
+/// world reaches everything) and every other pose reachable.
+struct BlindToStrip {
+    /// The strip's end poses in the wiper's base frame.
+    blind: Vec<Pose>,
+    asked: std::sync::atomic::AtomicU64,
+}
+
+impl tamp_core::FeasibilityPredictor for BlindToStrip {
+    fn predict(&self, tool_pose: &Pose) -> tamp_core::Prediction {
+        self.asked
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let near = self
+            .blind
+            .iter()
+            .any(|b| (b.translation.vector - tool_pose.translation.vector).norm() < 1e-6);
+        tamp_core::Prediction {
+            feasible: !near,
+            margin: if near { -1.0 } else { 1.0 },
+        }
+    }
+}
+
+#[test]
+fn a_strip_the_prediction_wrongly_calls_unreachable_is_still_wiped() {
+    let spec = double_spec(&[("A1", [0.05, 0.05, 0.05], 0.1, 0.1)]);
+    let base_inv = spec.arms[ArmId::Wiper.index()].base.inverse();
+    let s = &spec.strips[0];
+    let blind = [false, true]
+        .into_iter()
+        .flat_map(|flip| [s.tool_pose(&s.start, flip), s.tool_pose(&s.end, flip)])
+        .map(|p| base_inv * p)
+        .collect();
+    let predictor = BlindToStrip {
+        blind,
+        asked: Default::default(),
+    };
+    let world = DoubleWorld::new(spec.clone());
+    let flyer = FreeFlyer::default();
+    let gripper_arm = flyer.arm_models();
+    let wiper_arm = ArmModels {
+        predictor: Some(&predictor),
+        ..flyer.arm_models()
+    };
+    let strip = DoubleStripPlanner {
+        base: spec.arms[ArmId::Wiper.index()].base,
+    };
+    let run = |retry: u64| {
+        let config = TaskPlannerConfig {
+            prediction_retry: retry,
+            timeout: Duration::from_millis(if retry == 0 { 300 } else { 5000 }),
+            ..Default::default()
+        };
+        let planner = TaskPlanner::new(&spec, [wiper_arm, gripper_arm], &world, &strip, config);
+        let mut wiper = StraightLinePlanner {
+            limits: flyer.joint_limits().to_vec(),
+        };
+        let mut gripper = wiper.clone();
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        planner.plan(&mut [&mut wiper, &mut gripper], &mut rng)
+    };
+    // without retries the wrong prediction prunes strip 0's wipe forever
+    match run(0) {
+        Err(TaskError::Timeout { .. }) => {}
+        other => panic!("expected a timeout, got {other:?}"),
+    }
+    // with them the job is planned: strip 0 wiped after a bounded number of prunes
+    let plan = run(8).expect("planned despite the wrong prediction");
+    assert!(final_state(&plan).wiped.iter().all(|w| *w));
+    assert!(plan.stats.prediction_retries >= 1, "{:?}", plan.stats);
+    assert!(
+        plan.stats.robot_scope.prunes >= 8,
+        "the prediction was asked and pruned: {:?}",
+        plan.stats.robot_scope
+    );
+    assert!(predictor.asked.load(std::sync::atomic::Ordering::Relaxed) > 0);
+}
