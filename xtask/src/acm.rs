@@ -31,6 +31,10 @@ pub fn run(args: Args) -> Result<()> {
         args.seed,
         &Bar::new("{prefix} {bar:40} {pos}/{len} ({eta})"),
     )?;
+    if !report.load.is_empty() {
+        eprintln!("{}: the URDF loader's notes:", report.robot);
+        eprint!("{}", report.load);
+    }
     let text = acm::render(&report, &args.urdf);
     match &args.out {
         Some(p) => {

@@ -68,6 +68,9 @@ pub struct AcmReport {
     pub samples: usize,
     /// Seed.
     pub seed: u64,
+    /// What the URDF loader approximated (meshes as convex hulls) or skipped: pairs
+    /// of a link whose geometry was skipped were not checked.
+    pub load: kin_urdf::LoadReport,
 }
 
 /// Samples the URDF's configurations and classifies every link pair.
@@ -83,6 +86,7 @@ pub fn compute(
     let model = RobotModel::from_urdf_file(urdf)
         .with_context(|| format!("loading `{}`", urdf.display()))?;
     let robot_name = model.name().to_owned();
+    let load = model.load_report().clone();
     let dir = urdf.parent().map(PathBuf::from).unwrap_or_default();
     let extras_path = dir.join("extras.toml");
     let home = if extras_path.is_file() {
@@ -191,6 +195,7 @@ pub fn compute(
         checked,
         samples,
         seed,
+        load,
     })
 }
 
