@@ -61,6 +61,16 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use tamp_core::Pose;
 
+/// A fixed-size list of numbers that refuses a list of another length (serde's arrays
+/// read the first `N` entries and leave the rest unread).
+fn exact<'de, D: serde::Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error> {
+    let v = Vec::<f64>::deserialize(d)?;
+    let n = v.len();
+    v.try_into().map_err(|_| {
+        serde::de::Error::invalid_length(n, &format!("a list of {N} numbers").as_str())
+    })
+}
+
 /// Why a scene file was rejected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -96,6 +106,7 @@ pub type SceneResult<T> = std::result::Result<T, SceneError>;
 pub struct WorldSpec {
     /// Gravity in world axes (m/s^2).
     #[serde(default = "default_gravity")]
+    #[serde(deserialize_with = "exact")]
     pub gravity: [f64; 3],
 }
 
@@ -116,8 +127,10 @@ impl Default for WorldSpec {
 #[serde(deny_unknown_fields)]
 pub struct BoxSpec {
     /// Full side lengths along x, y, z.
+    #[serde(deserialize_with = "exact")]
     pub size: [f64; 3],
     /// Centre.
+    #[serde(deserialize_with = "exact")]
     pub center: [f64; 3],
 }
 
@@ -147,8 +160,10 @@ impl BoxSpec {
 #[serde(deny_unknown_fields)]
 pub struct RegionSpec {
     /// Centre (x, y) on the surface.
+    #[serde(deserialize_with = "exact")]
     pub center: [f64; 2],
     /// Side lengths: `[across the strips, along the strips]` (m).
+    #[serde(deserialize_with = "exact")]
     pub size: [f64; 2],
     /// Rotation about the surface normal (rad); at 0 the strips run along world y.
     #[serde(default)]
@@ -197,8 +212,10 @@ pub struct RobotSpec {
     /// Name of the tool frame (link) the task planner places.
     pub tool_link: String,
     /// Base position in the world (m).
+    #[serde(deserialize_with = "exact")]
     pub base_xyz: [f64; 3],
     /// Base orientation, URDF roll-pitch-yaw (`Rz(yaw) Ry(pitch) Rx(roll)`, rad).
+    #[serde(deserialize_with = "exact")]
     pub base_rpy: [f64; 3],
     /// Home configuration (the movable joints, in the model's order).
     pub home: Vec<f64>,
@@ -220,6 +237,7 @@ pub struct WiperTool {
     /// their size where the other links' safety margins are taken off.
     pub pad_link: String,
     /// The pad's contact face (m): across the strip (the tool's x) and along it (y).
+    #[serde(deserialize_with = "exact")]
     pub pad_size: [f64; 2],
     /// Normal stiffness of the pad against the surface (N/m): the simulated sponge's,
     /// and the one the force controller is designed for.
@@ -255,6 +273,7 @@ impl RobotSpec {
 #[serde(deny_unknown_fields)]
 pub struct ObstacleType {
     /// Full side lengths (m).
+    #[serde(deserialize_with = "exact")]
     pub size: [f64; 3],
     /// Mass (kg).
     pub mass: f64,
@@ -314,8 +333,10 @@ struct RawRobot {
     role: String,
     urdf: PathBuf,
     tool_link: String,
+    #[serde(deserialize_with = "exact")]
     base_xyz: [f64; 3],
     #[serde(default)]
+    #[serde(deserialize_with = "exact")]
     base_rpy: [f64; 3],
     home: Vec<f64>,
     #[serde(default)]
@@ -714,6 +735,31 @@ mass = 0.2
         match Scene::from_toml_str(&t) {
             Err(SceneError::Parse(m)) => assert!(m.contains("tool_link"), "{m}"),
             other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn lists_of_the_wrong_length_are_refused_naming_the_key() {
+        for (from, to, key) in [
+            (
+                "size = [1.6, 1.0, 0.05]",
+                "size = [1.6, 1.0, 0.05, 99.0]",
+                "size",
+            ),
+            ("size = [0.30, 0.50]", "size = [0.30]", "size"),
+            (
+                "gravity = [0.0, 0.0, -9.81]",
+                "gravity = [0.0, 0.0, -9.81, 1.0]",
+                "gravity",
+            ),
+        ] {
+            assert!(TESTBED.contains(from), "{from}");
+            match Scene::from_toml_str(&TESTBED.replacen(from, to, 1)) {
+                Err(SceneError::Parse(m)) => {
+                    assert!(m.contains(key) && m.contains("numbers"), "{to}: {m}")
+                }
+                other => panic!("{to}: {other:?}"),
+            }
         }
     }
 

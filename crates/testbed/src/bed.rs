@@ -200,11 +200,22 @@ fn load_arm(scene: &Scene, assets: &Path, role: RobotRole, models_dir: &Path) ->
     };
     let model_file = models_dir.join(format!("{}-reach.json", spec.name));
     let predictor = match std::fs::read_to_string(&model_file) {
-        Ok(text) => Some(
-            ReachPredictor::from_json(&text)
-                .with_context(|| format!("reading {}", model_file.display()))?,
-        ),
-        Err(_) => None,
+        Ok(text) => {
+            let p = ReachPredictor::from_json(&text)
+                .with_context(|| format!("reading {}", model_file.display()))?;
+            if p.model().robot != spec.name {
+                bail!(
+                    "{}: the model is for robot `{}`, not for the scene's `{}`",
+                    model_file.display(),
+                    p.model().robot,
+                    spec.name
+                );
+            }
+            Some(p)
+        }
+        // an arm without a model plans without the prediction
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => bail!("reading {}: {e}", model_file.display()),
     };
     Ok(Arm {
         name: spec.name.clone(),
