@@ -85,6 +85,45 @@ pub struct TrialReport {
     pub executed: Option<Executed>,
 }
 
+impl TrialReport {
+    /// Why the trial falls short of a complete one (planned, executed, collision-free,
+    /// at least `min_coverage_pct` of the region pressed); empty when it is complete.
+    pub fn shortfalls(&self, min_coverage_pct: f64) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.status != Status::Ok {
+            let what = match self.status {
+                Status::NoPlan => "no plan",
+                _ => "execution failed",
+            };
+            out.push(match &self.error {
+                Some(e) => format!("{what}: {e}"),
+                None => what.to_owned(),
+            });
+        }
+        if let Some(e) = &self.executed {
+            if e.collisions > 0 {
+                let first = e.collision_details.first().map_or(String::new(), |c| {
+                    format!(
+                        " (first at {:.2} s: the {} in {}, {})",
+                        c.t, c.arm, c.segment, c.what
+                    )
+                });
+                out.push(format!(
+                    "{} control ticks in collision{first}",
+                    e.collisions
+                ));
+            }
+            if e.coverage_pct < min_coverage_pct {
+                out.push(format!(
+                    "coverage {:.2} % below the {min_coverage_pct} % asked",
+                    e.coverage_pct
+                ));
+            }
+        }
+        out
+    }
+}
+
 /// The figures of an executed trial.
 #[derive(Debug, Clone, Serialize)]
 pub struct Executed {

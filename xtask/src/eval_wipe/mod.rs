@@ -40,6 +40,10 @@ pub struct Args {
     /// Planning timeout per trial (s).
     #[arg(long, default_value_t = 20.0)]
     pub plan_timeout: f64,
+    /// A trial is complete when it is planned, executed, collision-free and at least
+    /// this share of the region is pressed (%).
+    #[arg(long, default_value_t = 99.0)]
+    pub min_coverage: f64,
     /// Free motions run at this fraction of the joint velocity and acceleration limits.
     #[arg(long, default_value_t = 0.3)]
     pub speed_scale: f64,
@@ -104,6 +108,12 @@ pub fn run(mut args: Args) -> Result<()> {
         bail!(
             "--plan-timeout must be in (0, 86400] s, got {}",
             args.plan_timeout
+        );
+    }
+    if !(0.0..=100.0).contains(&args.min_coverage) {
+        bail!(
+            "--min-coverage must be in [0, 100] %, got {}",
+            args.min_coverage
         );
     }
     if !(args.force > 0.0 && args.force.is_finite()) {
@@ -243,12 +253,17 @@ pub fn run(mut args: Args) -> Result<()> {
     trials_bar.finish_and_clear();
     let summary = Summary::of(&trials, wall.elapsed().as_secs_f64());
     print_table(&trials, &summary);
-    let failed = trials.iter().filter(|t| t.status != Status::Ok).count();
+    let shortfalls: Vec<(usize, Vec<String>)> = trials
+        .iter()
+        .map(|t| (t.trial, t.shortfalls(args.min_coverage)))
+        .filter(|(_, s)| !s.is_empty())
+        .collect();
+    let failed = shortfalls.len();
     let doc = json!({
         "complete": failed == 0,
         "config": {
             "scene": scene.display().to_string(), "trials": args.trials, "seed": args.seed,
-            "force_n": args.force, "speed_scale": args.speed_scale, "plan_timeout_s": args.plan_timeout,
+            "force_n": args.force, "speed_scale": args.speed_scale, "plan_timeout_s": args.plan_timeout, "min_coverage_pct": args.min_coverage,
             "faults": faults, "plan_margins_m": [margins.x, margins.y, margins.z], "sponge_n_m": bed.wiper_tool().stiffness, "control_hz": 1.0 / exec::DT,
         },
         "trials": trials,
@@ -313,10 +328,15 @@ pub fn run(mut args: Args) -> Result<()> {
     std::fs::rename(&tmp, &path).with_context(|| format!("writing {}", path.display()))?;
     outln!("wrote {}", path.display());
     if failed > 0 {
+        let lines: Vec<String> = shortfalls
+            .iter()
+            .map(|(t, s)| format!("trial {t}: {}", s.join("; ")))
+            .collect();
         bail!(
-            "{failed} of {} trials did not complete (see {})",
+            "{failed} of {} trials did not complete (see {}):\n{}",
             args.trials,
-            path.display()
+            path.display(),
+            lines.join("\n")
         );
     }
     Ok(())
@@ -598,6 +618,35 @@ mod tests {
         assert!(run(args(&["--force=-3"], &dir)).is_err());
         assert!(run(args(&["--speed-scale", "1.5"], &dir)).is_err());
         assert!(run(args(&["--table-error-mm", "50"], &dir)).is_err());
+        assert!(run(args(&["--min-coverage", "101"], &dir)).is_err());
         assert!(!dir.join("results.json").exists());
+    }
+
+    #[test]
+    fn a_trial_that_wipes_short_is_no_success() {
+        // 1 N is below the 2 N a cell needs to count as pressed: the trial plans,
+        // executes and collides with nothing, yet wipes nothing
+        let dir = out_dir("short");
+        let err = run(args(
+            &[
+                "--trials",
+                "1",
+                "--seed",
+                "3",
+                "--force",
+                "1",
+                "--no-record",
+            ],
+            &dir,
+        ))
+        .expect_err("a run that presses nothing fails");
+        let m = format!("{err:#}");
+        assert!(
+            m.contains("trial 0: coverage") && m.contains("below the 99 %"),
+            "{m}"
+        );
+        let doc = results(&dir);
+        assert_eq!(doc["complete"], false);
+        assert_eq!(doc["config"]["min_coverage_pct"], 99.0);
     }
 }
