@@ -252,13 +252,13 @@ pub fn run(mut args: Args) -> Result<()> {
     }
     trials_bar.finish_and_clear();
     let summary = Summary::of(&trials, wall.elapsed().as_secs_f64());
-    print_table(&trials, &summary);
     let shortfalls: Vec<(usize, Vec<String>)> = trials
         .iter()
         .map(|t| (t.trial, t.shortfalls(args.min_coverage)))
         .filter(|(_, s)| !s.is_empty())
         .collect();
     let failed = shortfalls.len();
+    print_table(&trials, &summary, trials.len() - failed);
     let doc = json!({
         "complete": failed == 0,
         "config": {
@@ -352,7 +352,7 @@ fn say(bars: &MultiProgress, line: String) -> Result<()> {
     Ok(())
 }
 
-fn print_table(trials: &[TrialReport], s: &Summary) {
+fn print_table(trials: &[TrialReport], s: &Summary, complete: usize) {
     outln!();
     outln!(
         "{:>5} {:>9} {:>9} {:>7} {:>7} {:>6} {:>5} {:>7} {:>7} {:>7} {:>5}",
@@ -421,7 +421,7 @@ fn print_table(trials: &[TrialReport], s: &Summary) {
         );
     }
     outln!(
-        "collisions {}; planning {:.2} s mean; wall {:.1} s; {} of {} trials complete",
+        "collisions {}; planning {:.2} s mean; wall {:.1} s; {} of {} trials executed, {complete} complete",
         s.collisions,
         s.plan_s_mean,
         s.wall_s,
