@@ -157,6 +157,11 @@ pub fn run(mut args: Args) -> Result<()> {
         );
     }
     std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    clear_previous_run(&out_dir)?;
+    // each finished trial is appended here as it ends: a killed run keeps them
+    let jsonl_path = out_dir.join("trials.jsonl");
+    let mut jsonl = std::fs::File::create(&jsonl_path)
+        .with_context(|| format!("creating {}", jsonl_path.display()))?;
     let margins = nalgebra::Vector3::new(
         args.plan_margin_xy_mm,
         args.plan_margin_xy_mm,
@@ -246,6 +251,12 @@ pub fn run(mut args: Args) -> Result<()> {
                 ),
             )?,
         }
+        {
+            use std::io::Write as _;
+            writeln!(jsonl, "{}", serde_json::to_string(&report)?)
+                .and_then(|()| jsonl.flush())
+                .with_context(|| format!("writing {}", jsonl_path.display()))?;
+        }
         trials.push(report);
         results.push(result);
         trials_bar.inc(1);
@@ -312,8 +323,10 @@ pub fn run(mut args: Args) -> Result<()> {
     }
     if !args.no_record {
         let p = out_dir.join("run.mcap");
+        let tmp = out_dir.join("run.mcap.partial");
         phase_bar.set_message("recording");
-        let n = record::write(&p, &bed, &results, faults.table_dz)?;
+        let n = record::write(&tmp, &bed, &results, faults.table_dz)?;
+        std::fs::rename(&tmp, &p).with_context(|| format!("writing {}", p.display()))?;
         outln!("recorded {n} messages");
         written.push(p);
     }
@@ -338,6 +351,30 @@ pub fn run(mut args: Args) -> Result<()> {
             path.display(),
             lines.join("\n")
         );
+    }
+    Ok(())
+}
+
+/// Removes what an earlier run wrote into `dir` (results, trial lines, figures, the
+/// recording, and their partial files), so that none of it passes for this run's.
+/// Files of other names are left alone.
+fn clear_previous_run(dir: &std::path::Path) -> Result<()> {
+    let ours = |name: &str| {
+        let name = name.strip_suffix(".partial").unwrap_or(name);
+        matches!(
+            name,
+            "results.json" | "trials.jsonl" | "run.mcap" | "fig7_force.svg"
+        ) || name.strip_prefix("trial").is_some_and(|rest| {
+            let digits = rest.trim_start_matches(|c: char| c.is_ascii_digit());
+            digits.len() < rest.len() && matches!(digits, "_force.svg" | "_powder.svg")
+        })
+    };
+    for entry in std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))? {
+        let entry = entry?;
+        if entry.file_type()?.is_file() && entry.file_name().to_str().is_some_and(ours) {
+            std::fs::remove_file(entry.path())
+                .with_context(|| format!("removing {}", entry.path().display()))?;
+        }
     }
     Ok(())
 }
@@ -627,6 +664,16 @@ mod tests {
         // 1 N is below the 2 N a cell needs to count as pressed: the trial plans,
         // executes and collides with nothing, yet wipes nothing
         let dir = out_dir("short");
+        // an earlier run's files in the folder, and one of the user's
+        std::fs::create_dir_all(&dir).expect("out dir");
+        for stale in [
+            "trial5_powder.svg",
+            "run.mcap",
+            "results.json.partial",
+            "notes.txt",
+        ] {
+            std::fs::write(dir.join(stale), "stale").expect("stale file");
+        }
         let err = run(args(
             &[
                 "--trials",
@@ -648,5 +695,18 @@ mod tests {
         let doc = results(&dir);
         assert_eq!(doc["complete"], false);
         assert_eq!(doc["config"]["min_coverage_pct"], 99.0);
+        // the trial's line as it ended; nothing of the earlier run left, the user's file kept
+        let lines = std::fs::read_to_string(dir.join("trials.jsonl")).expect("trials.jsonl");
+        let lines: Vec<Value> = lines
+            .lines()
+            .map(|l| serde_json::from_str(l).expect("a JSON line"))
+            .collect();
+        assert_eq!(lines.len(), 1);
+        assert_eq!(lines[0]["trial"], 0);
+        assert_eq!(lines[0]["coverage_pct"], doc["trials"][0]["coverage_pct"]);
+        for stale in ["trial5_powder.svg", "run.mcap", "results.json.partial"] {
+            assert!(!dir.join(stale).exists(), "{stale} left behind");
+        }
+        assert!(dir.join("notes.txt").exists());
     }
 }
