@@ -65,6 +65,17 @@ pub enum Status {
     ExecutionFailed,
 }
 
+impl Status {
+    /// The words `results.json` uses for it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::NoPlan => "no plan",
+            Status::ExecutionFailed => "execution failed",
+        }
+    }
+}
+
 /// A trial's row of `results.json`: the figures of an executed trial, or the error of
 /// one that was not.
 #[derive(Debug, Clone, Serialize)]
@@ -91,10 +102,7 @@ impl TrialReport {
     pub fn shortfalls(&self, min_coverage_pct: f64) -> Vec<String> {
         let mut out = Vec::new();
         if self.status != Status::Ok {
-            let what = match self.status {
-                Status::NoPlan => "no plan",
-                _ => "execution failed",
-            };
+            let what = self.status.as_str();
             out.push(match &self.error {
                 Some(e) => format!("{what}: {e}"),
                 None => what.to_owned(),

@@ -14,7 +14,7 @@ use std::time::Instant;
 use testbed::bed::Testbed;
 use testbed::exec::{self, ExecResult, Faults};
 use testbed::record;
-use testbed::trial::{Phase, Status, Summary, TrialConfig, TrialReport, run_trial};
+use testbed::trial::{Phase, Summary, TrialConfig, TrialReport, run_trial};
 
 /// Options of `eval-wipe`.
 #[derive(clap::Args, Debug)]
@@ -243,10 +243,7 @@ pub fn run(mut args: Args) -> Result<()> {
                 &bars,
                 format!(
                     "trial {trial}: {}: {}",
-                    match report.status {
-                        Status::NoPlan => "no plan",
-                        _ => "execution failed",
-                    },
+                    report.status.as_str(),
                     report.error.as_deref().unwrap_or("")
                 ),
             )?,
@@ -407,10 +404,7 @@ fn print_table(trials: &[TrialReport], s: &Summary, complete: usize) {
     );
     for t in trials {
         let Some(e) = &t.executed else {
-            let status = match t.status {
-                Status::NoPlan => "no plan",
-                _ => "execution failed",
-            };
+            let status = t.status.as_str();
             outln!("{:>5} {status}", t.trial);
             continue;
         };
