@@ -30,10 +30,10 @@ pub struct Args {
     /// Strip index (0-based, across the region).
     #[arg(long, default_value_t = 1)]
     strip: usize,
-    /// Desired normal force (N).
+    /// Desired normal force (N, at most 50).
     #[arg(long, default_value_t = 10.0)]
     force: f64,
-    /// Wiping speed along the strip (m/s).
+    /// Wiping speed along the strip (m/s, 0.001 to 1).
     #[arg(long, default_value_t = 0.1)]
     speed: f64,
     /// Sponge stiffness of the plant (N/m; default the scene's wiper stiffness, which
@@ -80,6 +80,12 @@ pub struct Args {
 }
 
 const DT: f64 = 1e-3;
+/// The largest normal force asked (N): the sponge's travel and the arm's torques end
+/// well before it, and the simulated time stays bounded.
+const MAX_FORCE_N: f64 = 50.0;
+/// The slowest and fastest wipes (m/s): a 0.5 m strip in at most 500 s, at least 0.5 s.
+const MIN_SPEED: f64 = 1e-3;
+const MAX_SPEED: f64 = 1.0;
 
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 enum Phase {
@@ -220,11 +226,16 @@ impl Planner<'_> {
 /// Runs `wipe-strip`.
 pub fn run(args: Args) -> Result<()> {
     if !(args.force > 0.0
-        && args.speed > 0.0
-        && args.stiffness.is_none_or(|k| k > 0.0)
-        && args.mass_error > -0.9)
+        && args.force <= MAX_FORCE_N
+        && args.speed >= MIN_SPEED
+        && args.speed <= MAX_SPEED
+        && args.stiffness.is_none_or(|k| k > 0.0 && k.is_finite())
+        && args.mass_error > -0.9
+        && args.mass_error < 10.0)
     {
-        bail!("--force, --speed, --stiffness must be positive and --mass-error > -0.9");
+        bail!(
+            "--force must be in (0, {MAX_FORCE_N}] N, --speed in [{MIN_SPEED}, {MAX_SPEED}] m/s, --stiffness positive, --mass-error in (-0.9, 10)"
+        );
     }
     let root = crate::repo_root();
     let scene_path = args

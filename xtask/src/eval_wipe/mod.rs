@@ -34,7 +34,7 @@ pub struct Args {
     /// Folder of the reachability models (default assets/models).
     #[arg(long)]
     pub models: Option<PathBuf>,
-    /// Desired normal force (N).
+    /// Desired normal force (N, at most 50).
     #[arg(long, default_value_t = 10.0)]
     pub force: f64,
     /// Planning timeout per trial (s).
@@ -44,7 +44,8 @@ pub struct Args {
     /// this share of the region is pressed (%).
     #[arg(long, default_value_t = 99.0)]
     pub min_coverage: f64,
-    /// Free motions run at this fraction of the joint velocity and acceleration limits.
+    /// Free motions run at this fraction of the joint velocity and acceleration limits
+    /// (0.01 to 1).
     #[arg(long, default_value_t = 0.3)]
     pub speed_scale: f64,
     /// Perception error of the obstacles' positions: uniform in +/- this (mm).
@@ -116,11 +117,16 @@ pub fn run(mut args: Args) -> Result<()> {
             args.min_coverage
         );
     }
-    if !(args.force > 0.0 && args.force.is_finite()) {
-        bail!("--force must be a positive number of newtons");
+    // bounded up front, so that no run's simulated time runs away (a guarded
+    // descent at a tiny speed scale, a force the sponge cannot give)
+    if !(args.force > 0.0 && args.force <= 50.0) {
+        bail!("--force must be in (0, 50] N, got {}", args.force);
     }
-    if !(args.speed_scale > 0.0 && args.speed_scale <= 1.0) {
-        bail!("--speed-scale must be in (0, 1]");
+    if !(args.speed_scale >= 0.01 && args.speed_scale <= 1.0) {
+        bail!(
+            "--speed-scale must be in [0.01, 1], got {}",
+            args.speed_scale
+        );
     }
     if !(args.table_error_mm.abs() < 20.0
         && args.pose_error_mm >= 0.0
@@ -650,6 +656,8 @@ mod tests {
         assert!(run(args(&["--speed-scale", "1.5"], &dir)).is_err());
         assert!(run(args(&["--table-error-mm", "50"], &dir)).is_err());
         assert!(run(args(&["--min-coverage", "101"], &dir)).is_err());
+        assert!(run(args(&["--force", "1e9"], &dir)).is_err());
+        assert!(run(args(&["--speed-scale", "1e-6"], &dir)).is_err());
         assert!(!dir.join("results.json").exists());
     }
 
