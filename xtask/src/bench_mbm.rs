@@ -64,5 +64,22 @@ pub fn run(args: Args) -> Result<()> {
             s.fine_check_failures
         );
     }
+    // a problem turned away as invalid in this robot model is not solved either
+    let short: Vec<String> = scenes
+        .iter()
+        .filter(|s| s.solved < s.problems)
+        .map(|s| {
+            format!(
+                "{}: {} of {} solved ({} invalid in this robot model)",
+                s.scene,
+                s.solved,
+                s.problems,
+                s.problems - s.valid
+            )
+        })
+        .collect();
+    if !short.is_empty() {
+        bail!("not every problem was solved:\n{}", short.join("\n"));
+    }
     Ok(())
 }

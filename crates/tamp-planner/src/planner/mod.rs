@@ -252,6 +252,13 @@ pub struct Segment {
     pub path: Vec<Vec<f64>>,
 }
 
+impl Segment {
+    /// A motion of `arm` along `path`.
+    pub fn new(arm: ArmId, kind: SegmentKind, path: Vec<Vec<f64>>) -> Self {
+        Self { arm, kind, path }
+    }
+}
+
 /// One transition of the plan with its motions and the state it leads to.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanStep {

@@ -64,10 +64,6 @@ impl TaskPlanner<'_> {
             .map(|s| s.path)
     }
 
-    pub(super) fn segment(&self, arm: ArmId, kind: SegmentKind, path: Vec<Vec<f64>>) -> Segment {
-        Segment { arm, kind, path }
-    }
-
     /// Plans the motions of a transition; `None` when no motion was found.
     pub(super) fn plan_transition(
         &self,
@@ -97,7 +93,7 @@ impl TaskPlanner<'_> {
                     rng,
                     deadline,
                 )?;
-                segments.push(self.segment(*arm, kind, path));
+                segments.push(Segment::new(*arm, kind, path));
                 next.arms[arm.index()] = home;
             }
             Transition::Grasp { obstacle, params } => {
@@ -107,13 +103,13 @@ impl TaskPlanner<'_> {
                 let goals = self.ik_goals(arm, &pre, &start, &*validator, rng);
                 let path = self.free_motion(&start, goals, &*validator, motion, rng, deadline)?;
                 let q_pre = path.last()?.clone();
-                segments.push(self.segment(arm, SegmentKind::Transit, path));
+                segments.push(Segment::new(arm, SegmentKind::Transit, path));
                 let contact = self.geometry.contact_validator(state, arm, *obstacle);
                 let q_end = self.ik_near(arm, &target, &q_pre, &*contact, rng)?;
                 if !contact.check_motion(&q_pre, &q_end).is_valid() {
                     return None;
                 }
-                segments.push(self.segment(
+                segments.push(Segment::new(
                     arm,
                     SegmentKind::Reach {
                         obstacle: *obstacle,
@@ -140,7 +136,7 @@ impl TaskPlanner<'_> {
                 let goals = self.ik_goals(arm, &target, &start, &*validator, rng);
                 let path = self.free_motion(&start, goals, &*validator, motion, rng, deadline)?;
                 let q_place = path.last()?.clone();
-                segments.push(self.segment(
+                segments.push(Segment::new(
                     arm,
                     SegmentKind::Transfer {
                         obstacle: *obstacle,
@@ -158,7 +154,7 @@ impl TaskPlanner<'_> {
                 if !contact.check_motion(&q_place, &q_back).is_valid() {
                     return None;
                 }
-                segments.push(self.segment(
+                segments.push(Segment::new(
                     arm,
                     SegmentKind::Release {
                         obstacle: *obstacle,
@@ -174,13 +170,13 @@ impl TaskPlanner<'_> {
                 let goals = self.ik_goals(arm, &hover_start, &start, &*validator, rng);
                 let path = self.free_motion(&start, goals, &*validator, motion, rng, deadline)?;
                 let q_hover = path.last()?.clone();
-                segments.push(self.segment(arm, SegmentKind::Transit, path));
+                segments.push(Segment::new(arm, SegmentKind::Transit, path));
                 // descend: IK seeded at the hover configuration, a straight joint segment
                 let q_contact = self.ik_near(arm, on_start, &q_hover, &*validator, rng)?;
                 if !validator.check_motion(&q_hover, &q_contact).is_valid() {
                     return None;
                 }
-                segments.push(self.segment(
+                segments.push(Segment::new(
                     arm,
                     SegmentKind::Approach { strip: *strip },
                     vec![q_hover, q_contact.clone()],
@@ -195,13 +191,13 @@ impl TaskPlanner<'_> {
                     .plan_strip(&q_contact, on_start, on_end, &*validator, &term, rng)
                     .ok()?;
                 let q_end = wipe.last()?.clone();
-                segments.push(self.segment(arm, SegmentKind::Wipe { strip: *strip }, wipe));
+                segments.push(Segment::new(arm, SegmentKind::Wipe { strip: *strip }, wipe));
                 let hover_end = self.hover(on_end);
                 let q_lift = self.ik_near(arm, &hover_end, &q_end, &*validator, rng)?;
                 if !validator.check_motion(&q_end, &q_lift).is_valid() {
                     return None;
                 }
-                segments.push(self.segment(
+                segments.push(Segment::new(
                     arm,
                     SegmentKind::Retreat { strip: *strip },
                     vec![q_end, q_lift.clone()],
@@ -215,7 +211,7 @@ impl TaskPlanner<'_> {
                 let goals = self.ik_goals(arm, &p.pre, &start, &*validator, rng);
                 let path = self.free_motion(&start, goals, &*validator, motion, rng, deadline)?;
                 let q_pre = path.last()?.clone();
-                segments.push(self.segment(arm, SegmentKind::Transit, path));
+                segments.push(Segment::new(arm, SegmentKind::Transit, path));
                 // straight in until the finger touches the face: the nominal contact, or
                 // where the contact validator first meets the obstacle, if just before
                 let contact = self.geometry.contact_validator(state, arm, *obstacle);
@@ -233,7 +229,7 @@ impl TaskPlanner<'_> {
                         q
                     }
                 };
-                segments.push(self.segment(
+                segments.push(Segment::new(
                     arm,
                     SegmentKind::Reach {
                         obstacle: *obstacle,
@@ -270,7 +266,7 @@ impl TaskPlanner<'_> {
                     *obstacle,
                     &(self.tool_pose(arm, &q_end)? * grasp.inverse()),
                 )?;
-                segments.push(self.segment(
+                segments.push(Segment::new(
                     arm,
                     SegmentKind::Transfer {
                         obstacle: *obstacle,
@@ -288,7 +284,7 @@ impl TaskPlanner<'_> {
                 if !contact.check_motion(&q_end, &q_back).is_valid() {
                     return None;
                 }
-                segments.push(self.segment(
+                segments.push(Segment::new(
                     arm,
                     SegmentKind::Release {
                         obstacle: *obstacle,

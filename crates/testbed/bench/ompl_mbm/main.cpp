@@ -21,7 +21,7 @@
 // re-checked with the fine check of bench-mbm (no padding, 0.5 mm steps) and OMPL's
 // waypoints with the planning check, so "solved" means the same on both sides.
 //
-// Build and run: bash crates/motion-rrt/bench/ompl_mbm/run.sh [--repeats N] ...
+// Build and run: bash crates/testbed/bench/ompl_mbm/run.sh [--repeats N] ...
 #include "ompl_mbm.h"
 
 #include <ompl/base/DiscreteMotionValidator.h>

@@ -2,7 +2,7 @@
 //! benchmark's Panda as a collision model and each problem's world.
 //!
 //! Shared by `cargo xtask bench-mbm` and the OMPL comparison in
-//! `crates/motion-rrt/bench/ompl_mbm` (a staticlib outside the workspace that depends
+//! `crates/testbed/bench/ompl_mbm` (a staticlib outside the workspace that depends
 //! on this library by path), so that both plan exactly the same problems.
 
 use anyhow::{Context, Result, bail};
