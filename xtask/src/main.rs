@@ -26,7 +26,9 @@ mod bench_collision;
 mod bench_mbm;
 mod bench_plan;
 mod eval_wipe;
+mod execute;
 mod kin;
+mod plan;
 mod progress;
 mod train_svm;
 mod wipe_strip;
@@ -57,6 +59,10 @@ enum Command {
     BenchPlan(bench_plan::Args),
     /// The ten-trial clear-and-wipe evaluation, planned and executed in simulation: Table 3.
     EvalWipe(eval_wipe::Args),
+    /// Plan one clear-and-wipe job and write the timed two-arm plan as a file.
+    Plan(plan::Args),
+    /// Check a plan file and run it in the simulator: results, figures, recording.
+    Execute(execute::Args),
 }
 
 /// The repository root, where `assets/` lies.
@@ -73,5 +79,7 @@ fn main() -> Result<()> {
         Command::TrainSvm(args) => train_svm::run(args),
         Command::BenchPlan(args) => bench_plan::run(args),
         Command::EvalWipe(args) => eval_wipe::run(args),
+        Command::Plan(args) => plan::run(args),
+        Command::Execute(args) => execute::run(args),
     }
 }

@@ -272,7 +272,8 @@ impl Default for TimingConfig {
 }
 
 /// Position, velocity and acceleration of every joint at one instant.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TrajectoryPoint {
     /// Time from the start (s).
     pub t: f64,
@@ -343,6 +344,45 @@ impl Trajectory {
         let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         self.sample_into(t, &mut q, &mut qd, &mut qdd);
         (q, qd, qdd)
+    }
+
+    /// The trajectory at its grid points: between two consecutive knots the joints move
+    /// at the first one's constant acceleration, so [`sample_knots`] gives the trajectory
+    /// back (exactly for a [`Curve::Polyline`], whose grid holds every corner; for a
+    /// [`Curve::Spline`] the knots are exact and the motion between them approximate).
+    /// The last knot is at rest.
+    pub fn knots(&self) -> Vec<TrajectoryPoint> {
+        let dof = self.dof();
+        let n = self.t.len();
+        let (mut q, mut dq, mut ddq) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
+        let (mut dq0, mut ddq0) = (vec![0.0; dof], vec![0.0; dof]);
+        (0..n)
+            .map(|i| {
+                // the derivatives of the interval that starts here (right-sided)
+                let at = if i + 1 < n {
+                    self.s[i] + 1e-9 * (self.s[i + 1] - self.s[i])
+                } else {
+                    self.s[i]
+                };
+                self.curve.eval(at, &mut q, &mut dq, &mut ddq);
+                let (sd, u) = if i + 1 < n {
+                    (self.sd[i], self.u[i])
+                } else {
+                    (0.0, 0.0)
+                };
+                self.curve.eval(self.s[i], &mut q, &mut dq0, &mut ddq0);
+                TrajectoryPoint {
+                    t: self.t[i],
+                    q: q.clone(),
+                    qd: dq.iter().map(|d| d * sd).collect(),
+                    qdd: dq
+                        .iter()
+                        .zip(&ddq)
+                        .map(|(d, dd)| dd * sd * sd + d * u)
+                        .collect(),
+                }
+            })
+            .collect()
     }
 
     /// Samples at `rate` Hz from 0 to the end (the last sample at the duration).
@@ -656,6 +696,50 @@ pub fn cruise(t: f64, len: f64, v: f64, ta: f64) -> f64 {
         v * ta / 2.0 + v * (t - ta)
     } else {
         len - blend(total - t)
+    }
+}
+
+/// Writes positions, velocities and accelerations at time `t` of the trajectory through
+/// `knots` (times increasing) that moves at each knot's acceleration until the next:
+/// `q(t) = q_i + qd_i (t - t_i) + qdd_i (t - t_i)^2 / 2` for `t_i <= t < t_(i+1)`.
+/// Before the first knot it is at the first knot's position; from the last knot on, at
+/// rest at the last knot's position. Allocation-free; the knots must be checked
+/// beforehand (same length, finite, times increasing).
+///
+/// ```
+/// use motion_rrt::timing::{TrajectoryPoint, sample_knots};
+/// let k = |t: f64, q: f64, qd: f64, qdd: f64| TrajectoryPoint { t, q: vec![q], qd: vec![qd], qdd: vec![qdd] };
+/// // accelerate at 2 rad/s^2 for 1 s, then brake
+/// let knots = [k(0.0, 0.0, 0.0, 2.0), k(1.0, 1.0, 2.0, -2.0), k(2.0, 2.0, 0.0, 0.0)];
+/// let (mut q, mut qd, mut qdd) = ([0.0], [0.0], [0.0]);
+/// sample_knots(&knots, 0.5, &mut q, &mut qd, &mut qdd);
+/// assert!((q[0] - 0.25).abs() < 1e-12 && (qd[0] - 1.0).abs() < 1e-12);
+/// sample_knots(&knots, 5.0, &mut q, &mut qd, &mut qdd);
+/// assert_eq!((q[0], qd[0], qdd[0]), (2.0, 0.0, 0.0));
+/// ```
+pub fn sample_knots(
+    knots: &[TrajectoryPoint],
+    t: f64,
+    q: &mut [f64],
+    qd: &mut [f64],
+    qdd: &mut [f64],
+) {
+    let Some(last) = knots.last() else {
+        return;
+    };
+    if t >= last.t || knots.len() == 1 {
+        q.copy_from_slice(&last.q);
+        qd.fill(0.0);
+        qdd.fill(0.0);
+        return;
+    }
+    let i = knots.partition_point(|k| k.t <= t).saturating_sub(1);
+    let k = &knots[i];
+    let tau = (t - k.t).max(0.0);
+    for j in 0..q.len() {
+        q[j] = k.q[j] + k.qd[j] * tau + 0.5 * k.qdd[j] * tau * tau;
+        qd[j] = k.qd[j] + k.qdd[j] * tau;
+        qdd[j] = k.qdd[j];
     }
 }
 

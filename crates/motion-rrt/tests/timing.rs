@@ -266,3 +266,46 @@ fn the_wipe_profile_cruises_at_speed_and_ends_at_rest_at_the_end() {
     assert_eq!(min_jerk(2.0), 1.0);
     assert!((min_jerk(0.5) - 0.5).abs() < 1e-12);
 }
+
+#[test]
+fn a_polylines_knots_give_its_trajectory_back_at_every_instant() {
+    use motion_rrt::timing::sample_knots;
+    // three corners, one collinear interior point, limits that bind on different joints
+    let path = vec![
+        vec![0.0, 0.0, 0.0],
+        vec![0.5, -0.2, 0.1],
+        vec![1.0, -0.4, 0.2],
+        vec![0.7, 0.9, -0.3],
+        vec![-0.2, 0.4, 0.6],
+    ];
+    let limits = [lim(1.0, 2.0), lim(0.6, 3.0), lim(2.0, 0.8)];
+    let traj = parameterize(
+        Curve::polyline(&path).expect("valid"),
+        &limits,
+        &TimingConfig::default(),
+    )
+    .expect("timed");
+    let knots = traj.knots();
+    assert_eq!(knots[0].q, path[0]);
+    let last = knots.last().expect("knots");
+    assert!((last.t - traj.duration()).abs() < 1e-15);
+    assert!(last.qd.iter().chain(&last.qdd).all(|x| *x == 0.0));
+    let (mut q, mut qd, mut qdd) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    let mut worst: f64 = 0.0;
+    let n = 5000;
+    for k in 0..=n {
+        let t = traj.duration() * k as f64 / n as f64;
+        let (q0, qd0, _) = traj.sample(t);
+        sample_knots(&knots, t, &mut q, &mut qd, &mut qdd);
+        for j in 0..3 {
+            worst = worst.max((q[j] - q0[j]).abs()).max((qd[j] - qd0[j]).abs());
+        }
+    }
+    assert!(worst < 1e-9, "knots off the trajectory by {worst}");
+    // a corrupted acceleration shows
+    let mut bad = knots.clone();
+    bad[3].qdd[1] += 1.0;
+    let t = 0.5 * (bad[3].t + bad[4].t);
+    sample_knots(&bad, t, &mut q, &mut qd, &mut qdd);
+    assert!((q[1] - traj.sample(t).0[1]).abs() > 1e-6);
+}

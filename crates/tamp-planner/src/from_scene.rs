@@ -21,6 +21,9 @@ pub enum SceneTaskError {
     /// Random placement found no free spot for an obstacle.
     #[error("could not place obstacle {0} on the region without overlap")]
     NoRoom(String),
+    /// The scene's placed obstacles do not check out.
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneError),
 }
 
 impl TaskSpec {
@@ -61,7 +64,7 @@ impl TaskSpec {
 }
 
 /// Corners of a `size`-footprint rotated by `yaw` about `c` (2-D).
-fn footprint(c: Vector2<f64>, size: &Vector3<f64>, yaw: f64) -> [Vector2<f64>; 4] {
+pub(crate) fn footprint(c: Vector2<f64>, size: &Vector3<f64>, yaw: f64) -> [Vector2<f64>; 4] {
     let (s, co) = yaw.sin_cos();
     let u = Vector2::new(co, s) * (size.x / 2.0);
     let v = Vector2::new(-s, co) * (size.y / 2.0);
@@ -69,7 +72,7 @@ fn footprint(c: Vector2<f64>, size: &Vector3<f64>, yaw: f64) -> [Vector2<f64>; 4
 }
 
 /// Whether two convex quadrilaterals are separated by at least `gap` (separating axes).
-fn separated(a: &[Vector2<f64>; 4], b: &[Vector2<f64>; 4], gap: f64) -> bool {
+pub(crate) fn separated(a: &[Vector2<f64>; 4], b: &[Vector2<f64>; 4], gap: f64) -> bool {
     for poly in [a, b] {
         for i in 0..4 {
             let e = poly[(i + 1) % 4] - poly[i];
@@ -99,12 +102,34 @@ pub fn random_obstacles(
     counts: &[(&str, u32)],
     rng: &mut dyn Rng,
 ) -> Result<Vec<ObstacleSpec>, SceneTaskError> {
+    random_around(scene, counts, Vec::new(), rng)
+}
+
+/// The obstacles of a job on `scene`: its placed ones ([`Scene::placed_obstacles`])
+/// followed by `counts` of its types drawn at random as by [`random_obstacles`], clear
+/// of the placed ones by the scene's `min_gap` and named so that no name repeats (the
+/// type followed by the first free number). With nothing placed, the draw is
+/// [`random_obstacles`]' for the same generator.
+pub fn job_obstacles(
+    scene: &Scene,
+    counts: &[(&str, u32)],
+    rng: &mut dyn Rng,
+) -> Result<Vec<ObstacleSpec>, SceneTaskError> {
+    random_around(scene, counts, scene.placed_obstacles()?, rng)
+}
+
+fn random_around(
+    scene: &Scene,
+    counts: &[(&str, u32)],
+    fixed: Vec<ObstacleSpec>,
+    rng: &mut dyn Rng,
+) -> Result<Vec<ObstacleSpec>, SceneTaskError> {
     let (ax, ay) = scene.region_axes();
     let rc = Vector2::from(scene.region.center);
     let half = Vector2::from(scene.region.size) / 2.0;
     let z = scene.surface_height();
-    let mut out: Vec<ObstacleSpec> = Vec::new();
-    let mut prints: Vec<[Vector2<f64>; 4]> = Vec::new();
+    let mut prints: Vec<[Vector2<f64>; 4]> = fixed.iter().map(crate::known::footprint_of).collect();
+    let mut out = fixed;
     for (kind, n) in counts {
         let t = scene
             .obstacles
@@ -112,8 +137,15 @@ pub fn random_obstacles(
             .get(*kind)
             .ok_or_else(|| SceneTaskError::UnknownType((*kind).to_owned()))?;
         let size = Vector3::from(t.size);
-        for k in 1..=*n {
-            let name = format!("{kind}{k}");
+        let mut number = 0;
+        for _ in 0..*n {
+            let name = loop {
+                number += 1;
+                let name = format!("{kind}{number}");
+                if !out.iter().any(|o| o.name == name) {
+                    break name;
+                }
+            };
             let mut placed = false;
             for _ in 0..10_000 {
                 let u = (2.0 * uniform01(rng) - 1.0) * half.x;

@@ -41,7 +41,8 @@ impl Default for GraspRules {
 
 /// One discrete grasp mode: a face, a closing axis and a gripper orientation. Its
 /// continuous variables (tilt, slide) are chosen when the grasp is sampled.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GraspMode {
     /// Axis of the face normal in the object frame (0 = x, 1 = y, 2 = z).
     pub normal_axis: usize,
@@ -54,7 +55,8 @@ pub struct GraspMode {
 }
 
 /// A fully specified grasp: a mode with its continuous variables.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GraspParams {
     /// The mode.
     pub mode: GraspMode,

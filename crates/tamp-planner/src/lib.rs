@@ -4,13 +4,14 @@
 mod from_scene;
 pub mod grasp;
 mod interfaces;
+pub mod known;
 mod planner;
 pub mod scene;
 mod spec;
 mod state;
 pub mod task_double;
 
-pub use from_scene::{SceneTaskError, random_obstacles};
+pub use from_scene::{SceneTaskError, job_obstacles, random_obstacles};
 pub use interfaces::{StripPlanner, TaskGeometry};
 pub use planner::{
     ArmModels, FailureCause, KindStats, PlanStep, RuleStats, RuleSwitches, Segment, SegmentKind,

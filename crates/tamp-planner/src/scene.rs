@@ -63,12 +63,28 @@ use tamp_core::Pose;
 
 /// A fixed-size list of numbers that refuses a list of another length (serde's arrays
 /// read the first `N` entries and leave the rest unread).
-fn exact<'de, D: serde::Deserializer<'de>, const N: usize>(d: D) -> Result<[f64; N], D::Error> {
+pub(crate) fn exact<'de, D: serde::Deserializer<'de>, const N: usize>(
+    d: D,
+) -> Result<[f64; N], D::Error> {
     let v = Vec::<f64>::deserialize(d)?;
     let n = v.len();
     v.try_into().map_err(|_| {
         serde::de::Error::invalid_length(n, &format!("a list of {N} numbers").as_str())
     })
+}
+
+/// [`exact`] for an optional list.
+pub(crate) fn exact_opt<'de, D: serde::Deserializer<'de>, const N: usize>(
+    d: D,
+) -> Result<Option<[f64; N]>, D::Error> {
+    let v = Option::<Vec<f64>>::deserialize(d)?;
+    v.map(|v| {
+        let n = v.len();
+        v.try_into().map_err(|_| {
+            serde::de::Error::invalid_length(n, &format!("a list of {N} numbers").as_str())
+        })
+    })
+    .transpose()
 }
 
 /// Why a scene file was rejected.
@@ -279,12 +295,17 @@ pub struct ObstacleType {
     pub mass: f64,
 }
 
-/// The random obstacle generator's parameters.
+/// The obstacles: at known poses, and drawn at random (the paper's trials).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObstacleConfig {
-    /// How many obstacles of each type.
+    /// How many obstacles of each type to draw at random on the region (around the
+    /// placed ones).
+    #[serde(default)]
     pub count: BTreeMap<String, u32>,
+    /// Obstacles at known poses (`[[obstacles.placed]]`, see [`crate::known`]).
+    #[serde(default)]
+    pub placed: Vec<crate::known::PlacedObstacle>,
     /// Least gap between two obstacles when generated (m).
     #[serde(default)]
     pub min_gap: f64,
@@ -518,7 +539,7 @@ impl Scene {
                 ));
             }
         }
-        Ok(())
+        crate::known::validate(self)
     }
 
     /// Height of the working surface (top face of `surface`).

@@ -5,7 +5,10 @@ use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use tamp_core::{Error, Pose};
 
 /// Which arm: the wiper (Indy7) or the gripper (Panda).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
 pub enum ArmId {
     /// The arm that carries the wiper.
     Wiper = 0,

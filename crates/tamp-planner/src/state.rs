@@ -5,7 +5,8 @@ use crate::spec::{ArmId, TaskSpec};
 use tamp_core::Pose;
 
 /// Where an obstacle is.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "state", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ObstacleState {
     /// Resting on the surface at a world pose.
     Resting {
@@ -71,7 +72,8 @@ impl TaskState {
 }
 
 /// A unit motion with its continuous variables (paper section 3.1).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Transition {
     /// The gripper takes a resting obstacle.
     Grasp {

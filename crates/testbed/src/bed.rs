@@ -267,28 +267,48 @@ impl Testbed {
         margins: Vector3<f64>,
         timeout: f64,
         rng: &mut impl tamp_core::rand::Rng,
-    ) -> std::result::Result<TaskPlan, String> {
+    ) -> std::result::Result<TaskPlan, PlanFailure> {
         let bed = self;
         let geometry = bed
             .geometry_with_margins(spec, margins)
-            .map_err(|e| format!("{e:#}"))?;
+            .map_err(|e| PlanFailure::Setup(format!("{e:#}")))?;
         let config = TaskPlannerConfig {
             timeout: Duration::from_secs_f64(timeout.max(0.1)),
             rules: RuleSwitches::ALL,
             ..Default::default()
         };
         let planner = TaskPlanner::new(spec, bed.arm_models(true), &geometry, strip, config);
-        let [mut w, mut g] = motion_planners(bed).map_err(|e| format!("{e:#}"))?;
+        let [mut w, mut g] =
+            motion_planners(bed).map_err(|e| PlanFailure::Setup(format!("{e:#}")))?;
         let mut motions: [&mut dyn MotionPlanner; 2] = [&mut w, &mut g];
         planner
             .plan(&mut motions, rng)
-            .map_err(|e| e.to_string())
+            .map_err(PlanFailure::Task)
             .and_then(|p| {
                 planner
                     .validate_plan(&p)
                     .map(|()| p)
-                    .map_err(|(i, j)| format!("segment {j} of step {i} fails re-validation"))
+                    .map_err(|(step, segment)| PlanFailure::Revalidation { step, segment })
             })
+    }
+
+    /// Re-validates `plan` (made for `spec`) against the test bed without margins: the
+    /// first (step, segment) that collides or does not continue where the last ended.
+    pub fn validate_plan(
+        &self,
+        spec: &TaskSpec,
+        plan: &TaskPlan,
+    ) -> Result<std::result::Result<(), (usize, usize)>> {
+        let geometry = self.geometry(spec)?;
+        let strip = self.strip_planner();
+        let planner = TaskPlanner::new(
+            spec,
+            self.arm_models(false),
+            &geometry,
+            &strip,
+            TaskPlannerConfig::default(),
+        );
+        Ok(planner.validate_plan(plan))
     }
 
     /// The wiping tool of the wiper arm (pad, stiffness), as the scene gives it.
@@ -352,6 +372,78 @@ impl Testbed {
             base: a.base,
             config: StripConfig::default(),
         }
+    }
+}
+
+/// Why [`Testbed::plan_job`] found no plan.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlanFailure {
+    /// The task planner's answer: an invalid start, an ungraspable blocker, or a timeout
+    /// with its most likely cause (which obstacle, which strip, which rule).
+    #[error(transparent)]
+    Task(tamp_planner::TaskError),
+    /// The plan found fails the end-to-end re-validation.
+    #[error("segment {segment} of step {step} fails re-validation")]
+    Revalidation {
+        /// The step.
+        step: usize,
+        /// The segment within it.
+        segment: usize,
+    },
+    /// The planner could not be set up (margins, motion planners).
+    #[error("{0}")]
+    Setup(String),
+}
+
+impl PlanFailure {
+    /// The failure as JSON: `error` (the message), `kind`, and the typed cause's
+    /// fields (`cause`, `obstacle`, `strip`, `arm`, ...).
+    pub fn to_json(&self) -> serde_json::Value {
+        use serde_json::json;
+        use tamp_planner::{FailureCause, TaskError};
+        let detail = match self {
+            PlanFailure::Task(TaskError::InvalidStart { arm }) => {
+                json!({ "kind": "invalid_start", "arm": arm })
+            }
+            PlanFailure::Task(TaskError::Ungraspable {
+                obstacle,
+                strip,
+                max_width,
+            }) => json!({
+                "kind": "ungraspable", "obstacle": obstacle, "strip": strip, "max_width_m": max_width,
+            }),
+            PlanFailure::Task(TaskError::InvalidSpec(e)) => {
+                json!({ "kind": "invalid_task", "reason": e.to_string() })
+            }
+            PlanFailure::Task(TaskError::Timeout { stats, cause }) => {
+                let cause = match cause {
+                    FailureCause::NoGrasp(o) => json!({ "rule": "no_grasp", "obstacle": o }),
+                    FailureCause::GraspBlocked(o) => {
+                        json!({ "rule": "object_tool", "obstacle": o })
+                    }
+                    FailureCause::NoFreePlace(o) => {
+                        json!({ "rule": "no_free_place", "obstacle": o })
+                    }
+                    FailureCause::StripUnreachable(k) => {
+                        json!({ "rule": "strip_unreachable", "strip": k })
+                    }
+                    _ => json!({ "rule": "unknown" }),
+                };
+                json!({
+                    "kind": "timeout", "planning_s": stats.time.as_secs_f64(),
+                    "motion_plans": stats.motion_plans, "cause": cause,
+                })
+            }
+            PlanFailure::Task(_) => json!({ "kind": "task" }),
+            PlanFailure::Revalidation { step, segment } => {
+                json!({ "kind": "revalidation", "step": step, "segment": segment })
+            }
+            PlanFailure::Setup(_) => json!({ "kind": "setup" }),
+        };
+        let mut v = detail;
+        v["error"] = json!(self.to_string());
+        v
     }
 }
 

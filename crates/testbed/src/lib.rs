@@ -6,6 +6,7 @@ pub mod bed;
 pub mod census;
 pub mod exec;
 pub mod geometry;
+pub mod job;
 pub mod mbm;
 pub mod reach;
 pub mod record;

@@ -4,7 +4,9 @@
 //! simulation and scored. [`TrialReport`] is a trial's row of `results.json`,
 //! [`Summary`] the rows' figures (paper Table 3).
 
-use crate::exec::{self, ExecConfig, ExecResult, Executor, Faults, WIPE_SPEED};
+use crate::bed::PlanFailure;
+use crate::exec::{self, ExecConfig, ExecResult, Executor, Faults};
+use crate::job::{JobPlan, JobSettings};
 use crate::{StripAdapter, Testbed};
 use anyhow::{Context, Result};
 use nalgebra::Vector3;
@@ -12,12 +14,13 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
 use std::time::Instant;
-use tamp_planner::{TaskPlan, TaskSpec, random_obstacles};
+use tamp_planner::{ObstacleSpec, TaskPlan, TaskSpec, job_obstacles};
 
 /// How the trials are run.
 #[derive(Debug, Clone)]
 pub struct TrialConfig {
-    /// Obstacles per type, drawn at random on the region.
+    /// Obstacles per type, drawn at random on the region (beside the scene's placed
+    /// ones).
     pub counts: Vec<(String, u32)>,
     /// Planning time per trial (s).
     pub plan_timeout: f64,
@@ -25,10 +28,8 @@ pub struct TrialConfig {
     /// their boxes grown by x, y in the plane and z in height, and the gripper kept z
     /// above the surface it believes in.
     pub margins: Vector3<f64>,
-    /// Desired normal force (N).
-    pub force: f64,
-    /// Free motions at this fraction of the joint velocity and acceleration limits.
-    pub speed_scale: f64,
+    /// Force, wipe speed and speed scale of the plans.
+    pub settings: JobSettings,
     /// Rate of the recorded snapshots (Hz).
     pub record_hz: f64,
     /// What the planner does not know.
@@ -176,7 +177,7 @@ pub struct Executed {
 }
 
 impl Executed {
-    fn new(plan: &TaskPlan, exec_wall_s: f64, margins: Vector3<f64>, r: &ExecResult) -> Self {
+    fn new(job: &JobPlan, exec_wall_s: f64, r: &ExecResult) -> Self {
         let after = &r.powder_after;
         let post: Vec<_> = r.strips.iter().filter(|s| s.samples > 0).collect();
         let n: usize = post.iter().map(|s| s.samples).sum();
@@ -187,8 +188,8 @@ impl Executed {
         Self {
             coverage_pct: after.coverage_pct(),
             removal_pct: after.removal_pct(),
-            plan_steps: plan.steps.len(),
-            motion_plans: plan.stats.motion_plans,
+            plan_steps: job.steps.len(),
+            motion_plans: job.totals.motion_plans,
             exec_sim_s: r.sim_s,
             exec_wall_s,
             strips: r.strips.len(),
@@ -217,7 +218,7 @@ impl Executed {
             idle_drift_max_rad: r.idle_drift_max_rad,
             strip_details: r.strips.clone(),
             moves: r.moves.clone(),
-            plan_margins_m: [margins.x, margins.y, margins.z],
+            plan_margins_m: job.totals.plan_margins_m,
         }
     }
 }
@@ -227,30 +228,81 @@ pub fn trial_seed(seed: u64, trial: usize) -> u64 {
     seed.wrapping_mul(1000).wrapping_add(trial as u64)
 }
 
-/// Runs trial `trial` of a run seeded `seed`: its report, and the execution's result
-/// when it executed. `on_phase` hears where it is. Errors are the test bed's (a scene
-/// whose region cannot hold the obstacles); a trial without a plan or whose execution
-/// stopped is a report, not an error.
-pub fn run_trial(
+/// A trial planned: the obstacles as they truly are, the job as the planner was told
+/// it, and the timed plan (or why there is none).
+#[derive(Debug, Clone)]
+pub struct PlannedTrial {
+    /// The trial's index.
+    pub trial: usize,
+    /// The trial's seed (of its scene, planner and sensor noise).
+    pub seed: u64,
+    /// The obstacles as they truly are.
+    pub truth: Vec<ObstacleSpec>,
+    /// The job as the planner was told it.
+    pub spec: TaskSpec,
+    /// Planning wall time (s).
+    pub plan_s: f64,
+    /// The timed plan.
+    pub plan: std::result::Result<JobPlan, PlanFailure>,
+}
+
+/// The obstacles of a trial seeded `seed` (the trial's seed) on the scene's surface, and
+/// the generator as the draw leaves it.
+fn draw(bed: &Testbed, cfg: &TrialConfig, seed: u64) -> Result<(Vec<ObstacleSpec>, Pcg64Mcg)> {
+    let mut rng = Pcg64Mcg::seed_from_u64(seed);
+    let counts: Vec<(&str, u32)> = cfg.counts.iter().map(|(k, n)| (k.as_str(), *n)).collect();
+    let sampled = job_obstacles(&bed.scene, &counts, &mut rng).context("placing the obstacles")?;
+    Ok((sampled, rng))
+}
+
+impl PlannedTrial {
+    /// Trial `trial` of a run seeded `seed` with `job` as its plan (a plan read from a
+    /// file): the obstacles drawn as [`plan_trial`] draws them, so that the plan of
+    /// that trial, written and read back, executes as [`run_trial`] executes it.
+    pub fn from_job(
+        bed: &Testbed,
+        cfg: &TrialConfig,
+        job: JobPlan,
+        seed: u64,
+        trial: usize,
+    ) -> Result<Self> {
+        let seed = trial_seed(seed, trial);
+        let (sampled, _) = draw(bed, cfg, seed)?;
+        let spec = TaskSpec::from_scene(&bed.scene, job.obstacle_specs())?;
+        Ok(Self {
+            trial,
+            seed,
+            truth: exec::on_true_surface(&sampled, &cfg.faults),
+            spec,
+            plan_s: job.totals.planning_s,
+            plan: Ok(job),
+        })
+    }
+}
+
+/// Plans trial `trial` of a run seeded `seed`: the scene's placed obstacles and the
+/// counts drawn at random on the region, seen with the perception error, planned with
+/// the margins (else without them in the time left) and timed. Errors are the test
+/// bed's (a scene whose region cannot hold the obstacles); no plan is a
+/// [`PlannedTrial`] without one.
+pub fn plan_trial(
     bed: &Testbed,
     strip: &StripAdapter,
     cfg: &TrialConfig,
     seed: u64,
     trial: usize,
     on_phase: &dyn Fn(Phase),
-) -> Result<(TrialReport, Option<ExecResult>)> {
+) -> Result<PlannedTrial> {
     let seed = trial_seed(seed, trial);
-    let mut rng = Pcg64Mcg::seed_from_u64(seed);
-    let counts: Vec<(&str, u32)> = cfg.counts.iter().map(|(k, n)| (k.as_str(), *n)).collect();
-    let sampled = random_obstacles(&bed.scene, &counts, &mut rng)
-        .context("placing the obstacles at random")?;
+    let (sampled, mut rng) = draw(bed, cfg, seed)?;
     let truth = exec::on_true_surface(&sampled, &cfg.faults);
     let seen = exec::perceived(&sampled, &cfg.faults, &mut rng);
     let spec = TaskSpec::from_scene(&bed.scene, seen)?;
     on_phase(Phase::Planning);
     // plan with the margins; where that finds nothing in half the time, without
     let t_plan = Instant::now();
-    let mut plan: std::result::Result<TaskPlan, String> = Err(String::new());
+    let mut plan: std::result::Result<TaskPlan, PlanFailure> =
+        Err(PlanFailure::Setup(String::new()));
     let mut used = cfg.margins;
     let attempts: &[Vector3<f64>] = if cfg.margins == Vector3::zeros() {
         &[cfg.margins]
@@ -271,47 +323,82 @@ pub fn run_trial(
         }
     }
     let plan_s = t_plan.elapsed().as_secs_f64();
-    let failed = |status, error| TrialReport {
-        trial,
-        seed,
-        status,
-        error: Some(error),
-        plan_s,
-        executed: None,
-    };
-    let plan = match plan {
-        Ok(p) => p,
-        Err(e) => return Ok((failed(Status::NoPlan, e), None)),
-    };
-    if used != cfg.margins {
+    if plan.is_ok() && used != cfg.margins {
         on_phase(Phase::PlannedWithoutMargins);
     }
+    let plan = match plan {
+        Ok(p) => Ok(JobPlan::new(bed, &spec, &p, cfg.settings, plan_s, used)?),
+        Err(e) => Err(e),
+    };
+    Ok(PlannedTrial {
+        trial,
+        seed,
+        truth,
+        spec,
+        plan_s,
+        plan,
+    })
+}
+
+/// Executes a planned trial (its plan, or `job` in its place: a plan read from a file)
+/// and scores it: its report, and the execution's result when it executed. A trial
+/// without a plan or whose execution stopped is a report, not an error.
+pub fn execute_trial(
+    bed: &Testbed,
+    cfg: &TrialConfig,
+    planned: &PlannedTrial,
+    on_phase: &dyn Fn(Phase),
+) -> (TrialReport, Option<ExecResult>) {
+    let failed = |status, error| TrialReport {
+        trial: planned.trial,
+        seed: planned.seed,
+        status,
+        error: Some(error),
+        plan_s: planned.plan_s,
+        executed: None,
+    };
+    let job = match &planned.plan {
+        Ok(p) => p,
+        Err(e) => return (failed(Status::NoPlan, e.to_string()), None),
+    };
     let exec_cfg = ExecConfig {
-        force: cfg.force,
-        wipe_speed: WIPE_SPEED,
-        speed_scale: cfg.speed_scale,
         record_hz: cfg.record_hz,
         faults: cfg.faults,
-        seed,
+        seed: planned.seed,
     };
     let t_exec = Instant::now();
     let on_step = |step: usize, of: usize| on_phase(Phase::Executing { step, of });
-    let res = Executor::new(bed, &spec, &truth, exec_cfg).and_then(|e| e.run(&plan, &on_step));
+    let res = Executor::new(bed, job, &planned.truth, exec_cfg).and_then(|e| e.run(job, &on_step));
     let exec_wall_s = t_exec.elapsed().as_secs_f64();
-    Ok(match res {
+    match res {
         Ok(r) => (
             TrialReport {
-                trial,
-                seed,
+                trial: planned.trial,
+                seed: planned.seed,
                 status: Status::Ok,
                 error: None,
-                plan_s,
-                executed: Some(Executed::new(&plan, exec_wall_s, used, &r)),
+                plan_s: planned.plan_s,
+                executed: Some(Executed::new(job, exec_wall_s, &r)),
             },
             Some(r),
         ),
         Err(e) => (failed(Status::ExecutionFailed, format!("{e:#}")), None),
-    })
+    }
+}
+
+/// Runs trial `trial` of a run seeded `seed` ([`plan_trial`], then [`execute_trial`]):
+/// its report, and the execution's result when it executed. `on_phase` hears where it
+/// is.
+pub fn run_trial(
+    bed: &Testbed,
+    strip: &StripAdapter,
+    cfg: &TrialConfig,
+    seed: u64,
+    trial: usize,
+    on_phase: &dyn Fn(Phase),
+) -> Result<(TrialReport, Option<ExecResult>)> {
+    let planned = plan_trial(bed, strip, cfg, seed, trial, on_phase)?;
+    Ok(execute_trial(bed, cfg, &planned, on_phase))
 }
 
 /// The figures of a run's trials (paper Table 3): a trial that did not complete scores

@@ -5,9 +5,10 @@
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
-use tamp_planner::{ObstacleSpec, TaskPlan, TaskSpec, Transition};
+use tamp_planner::{ObstacleSpec, TaskSpec, Transition};
 use testbed::Testbed;
-use testbed::exec::{ExecConfig, ExecResult, Executor, Faults, WIPE_SPEED};
+use testbed::exec::{ExecConfig, ExecResult, Executor, Faults};
+use testbed::job::{JobPlan, JobSettings};
 
 fn bed() -> Testbed {
     let root = testbed::repo_root();
@@ -20,9 +21,6 @@ fn bed() -> Testbed {
 
 fn config() -> ExecConfig {
     ExecConfig {
-        force: 10.0,
-        wipe_speed: WIPE_SPEED,
-        speed_scale: 0.3,
         record_hz: 5.0,
         faults: Faults::default(),
         seed: 1,
@@ -43,15 +41,17 @@ fn cube(bed: &Testbed, name: &str, x: f64, y: f64) -> ObstacleSpec {
     }
 }
 
-fn plan(bed: &Testbed, spec: &TaskSpec) -> TaskPlan {
+fn plan(bed: &Testbed, spec: &TaskSpec) -> JobPlan {
     let mut rng = Pcg64Mcg::seed_from_u64(3);
-    bed.plan_job(spec, &bed.strip_planner(), Vector3::zeros(), 20.0, &mut rng)
-        .expect("a plan")
+    let p = bed
+        .plan_job(spec, &bed.strip_planner(), Vector3::zeros(), 20.0, &mut rng)
+        .expect("a plan");
+    JobPlan::new(bed, spec, &p, JobSettings::default(), 0.0, Vector3::zeros()).expect("timed")
 }
 
-fn execute(bed: &Testbed, spec: &TaskSpec, truth: &[ObstacleSpec], plan: &TaskPlan) -> ExecResult {
-    Executor::new(bed, spec, truth, config())
-        .and_then(|e| e.run(plan, &|_, _| {}))
+fn execute(bed: &Testbed, truth: &[ObstacleSpec], job: &JobPlan) -> ExecResult {
+    Executor::new(bed, job, truth, config())
+        .and_then(|e| e.run(job, &|_, _| {}))
         .expect("the plan executes")
 }
 
@@ -62,8 +62,8 @@ fn strips_are_wiped_at_the_asked_force_and_a_box_is_put_where_planned() {
     let obstacles = vec![cube(&bed, "A1", 0.0, 0.05)];
     let spec = TaskSpec::from_scene(&bed.scene, obstacles.clone()).expect("spec");
     let p = plan(&bed, &spec);
-    assert!(p.obstacle_moves() >= 1, "the cube on a strip is moved");
-    let r = execute(&bed, &spec, &obstacles, &p);
+    assert!(p.totals.obstacle_moves >= 1, "the cube on a strip is moved");
+    let r = execute(&bed, &obstacles, &p);
     assert_eq!(r.collision_ticks, 0, "{:?}", r.collisions);
     assert_eq!(r.strips.len(), spec.strips.len(), "every strip wiped");
     for s in &r.strips {
@@ -81,7 +81,7 @@ fn strips_are_wiped_at_the_asked_force_and_a_box_is_put_where_planned() {
         "coverage {:.2} %",
         r.powder_after.coverage_pct()
     );
-    assert_eq!(r.moves.len(), p.obstacle_moves());
+    assert_eq!(r.moves.len(), p.totals.obstacle_moves);
     for m in &r.moves {
         let d = ((m.to[0] - m.planned[0]).powi(2) + (m.to[1] - m.planned[1]).powi(2)).sqrt();
         assert!(d < 0.01, "box put {d:.4} m from where the plan put it");
@@ -94,7 +94,7 @@ fn a_box_the_plan_did_not_know_of_is_a_named_collision() {
     // planned on an empty board, executed with a cube on the first strip
     let spec = TaskSpec::from_scene(&bed.scene, Vec::new()).expect("spec");
     let p = plan(&bed, &spec);
-    assert_eq!(p.obstacle_moves(), 0);
+    assert_eq!(p.totals.obstacle_moves, 0);
     assert!(
         p.steps
             .iter()
@@ -103,9 +103,7 @@ fn a_box_the_plan_did_not_know_of_is_a_named_collision() {
     let strip0 = spec.strips[0].center();
     let stranger = vec![cube(&bed, "stranger", strip0.x, strip0.y)];
     // the executor models the scene's obstacles only: hand it the stranger as one
-    let spec_seen = TaskSpec::from_scene(&bed.scene, stranger.clone()).expect("spec");
-    let r =
-        Executor::new(&bed, &spec_seen, &stranger, config()).and_then(|e| e.run(&p, &|_, _| {}));
+    let r = Executor::new(&bed, &p, &stranger, config()).and_then(|e| e.run(&p, &|_, _| {}));
     match r {
         Ok(r) => {
             assert!(r.collision_ticks > 0, "the wiper ran into the box unseen");
@@ -126,15 +124,15 @@ fn a_plan_for_another_job_is_refused() {
     let bed = bed();
     let spec = TaskSpec::from_scene(&bed.scene, Vec::new()).expect("spec");
     let mut p = plan(&bed, &spec);
-    // a waypoint with the wrong number of joints
+    // a knot with the wrong number of joints
     let seg = p
         .steps
         .iter_mut()
-        .flat_map(|s| s.segments.iter_mut())
+        .flat_map(|s| s.motions.iter_mut())
         .next()
-        .expect("a segment");
-    seg.path[0].push(0.0);
-    let r = Executor::new(&bed, &spec, &[], config()).and_then(|e| e.run(&p, &|_, _| {}));
+        .expect("a motion");
+    seg.knots[0].q.push(0.0);
+    let r = Executor::new(&bed, &p, &[], config()).and_then(|e| e.run(&p, &|_, _| {}));
     let e = r.expect_err("refused");
     assert!(format!("{e:#}").contains("joints"), "{e:#}");
 }

@@ -151,7 +151,7 @@ fn the_failing_three_obstacle_scene_is_a_true_deadlock() {
 
 #[test]
 fn the_deadlocked_scene_is_solved_with_a_push_and_executed() {
-    use testbed::exec::{ExecConfig, Executor, Faults, WIPE_SPEED};
+    use testbed::exec::{ExecConfig, Executor, Faults};
     // `bench-plan --trials 100 --obstacles 3`'s job 99 (see the test above): no
     // pick-and-place plan exists; a push frees it
     let bed = bed();
@@ -197,15 +197,21 @@ fn the_deadlocked_scene_is_solved_with_a_push_and_executed() {
     // executed in simulation: the pushed box slides with the hand, no collision,
     // every box ends where the plan put it, every strip wiped
     let cfg = ExecConfig {
-        force: 10.0,
-        wipe_speed: WIPE_SPEED,
-        speed_scale: 0.3,
         record_hz: 5.0,
         faults: Faults::default(),
         seed: 1,
     };
-    let r = Executor::new(&bed, &spec, &spec.obstacles, cfg)
-        .and_then(|e| e.run(&p, &|_, _| {}))
+    let job = testbed::job::JobPlan::new(
+        &bed,
+        &spec,
+        &p,
+        testbed::job::JobSettings::default(),
+        0.0,
+        Vector3::zeros(),
+    )
+    .expect("timed");
+    let r = Executor::new(&bed, &job, &spec.obstacles, cfg)
+        .and_then(|e| e.run(&job, &|_, _| {}))
         .expect("executes");
     assert_eq!(r.collision_ticks, 0, "{:#?}", r.collisions);
     assert_eq!(r.moves.len(), p.obstacle_moves() + p.pushes());

@@ -4,17 +4,19 @@
 //! bed), executes it in wipe-sim ([`exec`]) and measures the powder left once the
 //! obstacles are lifted off.
 
+pub mod args;
 mod plots;
 
 use anyhow::{Context, Result, bail};
+use args::{BedArgs, PlanArgs, RunArgs, trial_config};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use serde_json::json;
-use std::path::PathBuf;
+use std::path::Path;
 use std::time::Instant;
 use testbed::bed::Testbed;
-use testbed::exec::{self, ExecResult, Faults};
+use testbed::exec::{self, ExecResult};
 use testbed::record;
-use testbed::trial::{Phase, Summary, TrialConfig, TrialReport, run_trial};
+use testbed::trial::{Phase, Summary, TrialReport, run_trial};
 
 /// Options of `eval-wipe`.
 #[derive(clap::Args, Debug)]
@@ -22,181 +24,43 @@ pub struct Args {
     /// Number of trials.
     #[arg(long, default_value_t = 10)]
     pub trials: usize,
-    /// Seed of the scenes, the planner and the sensor noise.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Output folder (default target/eval-wipe).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Scene file (default assets/scenes/testbed.toml).
-    #[arg(long)]
-    pub scene: Option<PathBuf>,
-    /// Folder of the reachability models (default assets/models).
-    #[arg(long)]
-    pub models: Option<PathBuf>,
-    /// Desired normal force (N, at most 50).
-    #[arg(long, default_value_t = 10.0)]
-    pub force: f64,
-    /// Planning timeout per trial (s).
-    #[arg(long, default_value_t = 20.0)]
-    pub plan_timeout: f64,
-    /// A trial is complete when it is planned, executed, collision-free and at least
-    /// this share of the region is pressed (%).
-    #[arg(long, default_value_t = 99.0)]
-    pub min_coverage: f64,
-    /// Free motions run at this fraction of the joint velocity and acceleration limits
-    /// (0.01 to 1).
-    #[arg(long, default_value_t = 0.3)]
-    pub speed_scale: f64,
-    /// Perception error of the obstacles' positions: uniform in +/- this (mm).
-    #[arg(long, default_value_t = 0.0)]
-    pub pose_error_mm: f64,
-    /// Perception error of the obstacles' yaws: uniform in +/- this (deg).
-    #[arg(long, default_value_t = 0.0)]
-    pub yaw_error_deg: f64,
-    /// The surface is this much higher than the scene (and the planner) says (mm).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub table_error_mm: f64,
-    /// F/T sensor noise, standard deviation per axis (N).
-    #[arg(long, default_value_t = 0.05)]
-    pub ft_noise: f64,
-    /// F/T sensor bias on each axis (N).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub ft_bias: f64,
-    /// The plants' masses and inertias are (1 + this) x the controllers' models.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub mass_error: f64,
-    /// Every fault at the sizes: +/-5 mm, +/-3 deg, table +1 cm (use
-    /// --table-error-mm to pick the sign), F/T bias 0.5 N, plant mass +10 %.
-    #[arg(long)]
-    pub faults: bool,
-    /// Skip the recording (run.mcap).
-    #[arg(long)]
-    pub no_record: bool,
-    /// What the planner allows for not knowing where the obstacles truly are: their
-    /// boxes grown by this in the plane (mm; perception's accuracy) ...
-    #[arg(long, default_value_t = 5.0)]
-    pub plan_margin_xy_mm: f64,
-    /// ... and by this in height (mm; the surface model's accuracy).
-    #[arg(long, default_value_t = 10.0)]
-    pub plan_margin_z_mm: f64,
+    /// The test bed.
+    #[command(flatten)]
+    pub bed: BedArgs,
+    /// The planning.
+    #[command(flatten)]
+    pub plan: PlanArgs,
+    /// The execution.
+    #[command(flatten)]
+    pub run: RunArgs,
 }
 
 /// Runs the command.
 pub fn run(mut args: Args) -> Result<()> {
     let wall = Instant::now();
-    if args.faults {
-        if args.pose_error_mm == 0.0 {
-            args.pose_error_mm = 5.0;
+    if args.run.faults {
+        if args.plan.pose_error_mm == 0.0 {
+            args.plan.pose_error_mm = 5.0;
         }
-        if args.yaw_error_deg == 0.0 {
-            args.yaw_error_deg = 3.0;
-        }
-        if args.table_error_mm == 0.0 {
-            args.table_error_mm = 10.0;
-        }
-        if args.ft_bias == 0.0 {
-            args.ft_bias = 0.5;
-        }
-        if args.mass_error == 0.0 {
-            args.mass_error = 0.1;
+        if args.plan.yaw_error_deg == 0.0 {
+            args.plan.yaw_error_deg = 3.0;
         }
     }
     if args.trials == 0 {
         bail!("--trials must be at least 1");
     }
-    if !(args.plan_timeout > 0.0 && args.plan_timeout <= 86_400.0) {
-        bail!(
-            "--plan-timeout must be in (0, 86400] s, got {}",
-            args.plan_timeout
-        );
-    }
-    if !(0.0..=100.0).contains(&args.min_coverage) {
-        bail!(
-            "--min-coverage must be in [0, 100] %, got {}",
-            args.min_coverage
-        );
-    }
-    // bounded up front, so that no run's simulated time runs away (a guarded
-    // descent at a tiny speed scale, a force the sponge cannot give)
-    if !(args.force > 0.0 && args.force <= 50.0) {
-        bail!("--force must be in (0, 50] N, got {}", args.force);
-    }
-    if !(args.speed_scale >= 0.01 && args.speed_scale <= 1.0) {
-        bail!(
-            "--speed-scale must be in [0.01, 1], got {}",
-            args.speed_scale
-        );
-    }
-    if !(args.table_error_mm.abs() < 20.0
-        && args.pose_error_mm >= 0.0
-        && args.pose_error_mm <= 20.0
-        && args.yaw_error_deg >= 0.0
-        && args.yaw_error_deg <= 20.0
-        && args.ft_noise >= 0.0
-        && args.ft_bias.is_finite()
-        && args.mass_error > -0.9
-        && args.mass_error < 10.0)
-    {
-        bail!(
-            "fault sizes out of range: |table error| < 20 mm, pose error 0..20 mm, yaw error 0..20 deg, F/T noise >= 0, mass error in (-0.9, 10)"
-        );
-    }
-    let root = crate::repo_root();
-    let scene = args
-        .scene
-        .clone()
-        .unwrap_or_else(|| root.join("assets/scenes/testbed.toml"));
-    let models = args
-        .models
-        .clone()
-        .unwrap_or_else(|| root.join("assets/models"));
-    let out_dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| root.join("target/eval-wipe"));
-    let bed = Testbed::load(&scene, &models)?;
-    if bed.arms.iter().any(|a| a.predictor.is_none()) {
-        bail!(
-            "no reachability model <robot>-reach.json in {} for some arm (run `cargo xtask train-svm`)",
-            models.display()
-        );
-    }
+    args.plan.validate()?;
+    args.run.resolve()?;
+    let bed = args.bed.load()?;
+    args.bed.require_models(&bed)?;
+    let out_dir = args.run.out_dir("eval-wipe");
     std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
     clear_previous_run(&out_dir)?;
     // each finished trial is appended here as it ends: a killed run keeps them
     let jsonl_path = out_dir.join("trials.jsonl");
     let mut jsonl = std::fs::File::create(&jsonl_path)
         .with_context(|| format!("creating {}", jsonl_path.display()))?;
-    let margins = nalgebra::Vector3::new(
-        args.plan_margin_xy_mm,
-        args.plan_margin_xy_mm,
-        args.plan_margin_z_mm,
-    ) * 1e-3;
-    let faults = Faults {
-        pose_xy: args.pose_error_mm * 1e-3,
-        pose_yaw: args.yaw_error_deg.to_radians(),
-        table_dz: args.table_error_mm * 1e-3,
-        ft_noise: args.ft_noise,
-        ft_bias: args.ft_bias,
-        mass_error: args.mass_error,
-    };
-    let counts: Vec<(String, u32)> = bed
-        .scene
-        .obstacles
-        .count
-        .iter()
-        .map(|(k, n)| (k.clone(), *n))
-        .collect();
-    let cfg = TrialConfig {
-        counts,
-        plan_timeout: args.plan_timeout,
-        margins,
-        force: args.force,
-        speed_scale: args.speed_scale,
-        record_hz: 50.0,
-        faults,
-    };
+    let cfg = trial_config(&bed, Some(&args.plan), Some(&args.run));
     let bars = MultiProgress::new();
     let style =
         |t: &str| ProgressStyle::with_template(t).unwrap_or_else(|_| ProgressStyle::default_bar());
@@ -229,7 +93,7 @@ pub fn run(mut args: Args) -> Result<()> {
                 phase_bar.set_position(step as u64);
             }
         };
-        let (report, result) = run_trial(&bed, &strip, &cfg, args.seed, trial, &on_phase)?;
+        let (report, result) = run_trial(&bed, &strip, &cfg, args.bed.seed, trial, &on_phase)?;
         match (&report.executed, &result) {
             (Some(e), Some(r)) => say(
                 &bars,
@@ -265,21 +129,51 @@ pub fn run(mut args: Args) -> Result<()> {
         trials_bar.inc(1);
     }
     trials_bar.finish_and_clear();
-    let summary = Summary::of(&trials, wall.elapsed().as_secs_f64());
+    phase_bar.finish_and_clear();
+    let config = json!({
+        "scene": args.bed.scene_path().display().to_string(), "trials": args.trials, "seed": args.bed.seed,
+        "force_n": args.plan.force, "speed_scale": args.plan.speed_scale, "plan_timeout_s": args.plan.plan_timeout,
+        "min_coverage_pct": args.run.min_coverage, "faults": cfg.faults,
+        "plan_margins_m": [cfg.margins.x, cfg.margins.y, cfg.margins.z],
+        "sponge_n_m": bed.wiper_tool().stiffness, "control_hz": 1.0 / exec::DT,
+    });
+    write_run(
+        &out_dir,
+        &bed,
+        config,
+        &trials,
+        &results,
+        &args.run,
+        args.plan.force,
+        wall,
+    )
+}
+
+/// Writes a run's table, figures, recording and `results.json` into `out_dir`; fails,
+/// naming the trials, unless every trial is complete (planned, executed,
+/// collision-free, at least `run.min_coverage` of the region pressed).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn write_run(
+    out_dir: &Path,
+    bed: &Testbed,
+    config: serde_json::Value,
+    trials: &[TrialReport],
+    results: &[Option<ExecResult>],
+    run: &RunArgs,
+    force: f64,
+    wall: Instant,
+) -> Result<()> {
+    let summary = Summary::of(trials, wall.elapsed().as_secs_f64());
     let shortfalls: Vec<(usize, Vec<String>)> = trials
         .iter()
-        .map(|t| (t.trial, t.shortfalls(args.min_coverage)))
+        .map(|t| (t.trial, t.shortfalls(run.min_coverage)))
         .filter(|(_, s)| !s.is_empty())
         .collect();
     let failed = shortfalls.len();
-    print_table(&trials, &summary, trials.len() - failed);
+    print_table(trials, &summary, trials.len() - failed);
     let doc = json!({
         "complete": failed == 0,
-        "config": {
-            "scene": scene.display().to_string(), "trials": args.trials, "seed": args.seed,
-            "force_n": args.force, "speed_scale": args.speed_scale, "plan_timeout_s": args.plan_timeout, "min_coverage_pct": args.min_coverage,
-            "faults": faults, "plan_margins_m": [margins.x, margins.y, margins.z], "sponge_n_m": bed.wiper_tool().stiffness, "control_hz": 1.0 / exec::DT,
-        },
+        "config": config,
         "trials": trials,
         "summary": summary,
     });
@@ -300,40 +194,40 @@ pub fn run(mut args: Args) -> Result<()> {
                 results.iter().flatten().count()
             ),
             &all,
-            args.force,
+            force,
         )?;
         written.push(p);
     }
     for (k, r) in results.iter().enumerate() {
         let Some(r) = r else { continue };
+        let k = trials.get(k).map_or(k, |t| t.trial);
         let p = out_dir.join(format!("trial{k}_force.svg"));
         let strips: Vec<_> = r.strips.iter().collect();
         plots::force(
             &p,
             &format!("Trial {k}: normal force per strip"),
             &strips,
-            args.force,
+            force,
         )?;
         written.push(p);
         let p = out_dir.join(format!("trial{k}_powder.svg"));
         plots::powder(
             &p,
             &format!("Trial {k}: powder before and after, obstacle moves (cf. paper Fig. 8)"),
-            &bed,
+            bed,
             r,
         )?;
         written.push(p);
     }
-    if !args.no_record {
+    if !run.no_record {
         let p = out_dir.join("run.mcap");
         let tmp = out_dir.join("run.mcap.partial");
-        phase_bar.set_message("recording");
-        let n = record::write(&tmp, &bed, &results, faults.table_dz)?;
+        let table_dz = run.table_error_mm * 1e-3;
+        let n = record::write(&tmp, bed, results, table_dz)?;
         std::fs::rename(&tmp, &p).with_context(|| format!("writing {}", p.display()))?;
         outln!("recorded {n} messages");
         written.push(p);
     }
-    phase_bar.finish_and_clear();
     for p in &written {
         outln!("wrote {}", p.display());
     }
@@ -350,7 +244,7 @@ pub fn run(mut args: Args) -> Result<()> {
             .collect();
         bail!(
             "{failed} of {} trials did not complete (see {}):\n{}",
-            args.trials,
+            trials.len(),
             path.display(),
             lines.join("\n")
         );
@@ -361,7 +255,7 @@ pub fn run(mut args: Args) -> Result<()> {
 /// Removes what an earlier run wrote into `dir` (results, trial lines, figures, the
 /// recording, and their partial files), so that none of it passes for this run's.
 /// Files of other names are left alone.
-fn clear_previous_run(dir: &std::path::Path) -> Result<()> {
+pub(crate) fn clear_previous_run(dir: &std::path::Path) -> Result<()> {
     let ours = |name: &str| {
         let name = name.strip_suffix(".partial").unwrap_or(name);
         matches!(
@@ -383,7 +277,7 @@ fn clear_previous_run(dir: &std::path::Path) -> Result<()> {
 }
 
 /// A line above the progress bars, or on stderr when they are hidden (no terminal).
-fn say(bars: &MultiProgress, line: String) -> Result<()> {
+pub(crate) fn say(bars: &MultiProgress, line: String) -> Result<()> {
     if bars.is_hidden() {
         eprintln!("{line}");
     } else {
@@ -474,6 +368,7 @@ mod tests {
     use super::*;
     use clap::Parser;
     use serde_json::Value;
+    use std::path::PathBuf;
 
     #[derive(Parser)]
     struct Cli {

@@ -204,7 +204,8 @@ pub struct KindStats {
 }
 
 /// What a segment of the plan does.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum SegmentKind {
     /// A free motion (nothing held).
     Transit,

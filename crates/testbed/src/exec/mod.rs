@@ -18,18 +18,17 @@
 //!   error included), a place releases it onto the true surface below the hand.
 
 use crate::bed::{OBSTACLE_SHRINK, PAD_ALLOWANCE, Testbed};
+use crate::job::{Interpolation, JobPlan, JobSettings, Motion, scaled_limits, time_path};
 use anyhow::{Context, Result, anyhow, bail};
 use geom_gjk::{ArmChecker, CheckerOptions, CollisionPair, EnvSource, PartSource};
 use kin_urdf::{IkConfig, IkSolver, RobotModel};
-use motion_rrt::timing::{Curve, TimingConfig, cruise, min_jerk, parameterize};
+use motion_rrt::timing::{cruise, min_jerk, sample_knots};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use nric_control::{ForceGains, IccGains, JointGains, Mode, NricConfig, NricController};
 use rand::SeedableRng;
 use std::sync::Arc;
-use tamp_core::{
-    Controller, ForceTask, InverseKinematics, JointLimits, Kinematics, Plant as _, Pose,
-};
-use tamp_planner::{ArmId, ObstacleSpec, Segment, SegmentKind, TaskPlan, TaskSpec, Transition};
+use tamp_core::{Controller, ForceTask, InverseKinematics, Kinematics, Plant as _, Pose};
+use tamp_planner::{ArmId, ObstacleSpec, SegmentKind, Transition};
 use wipe_sim::{
     ArmPlant, ArmRig, Footprint, FtSensor, JointFriction, MassScaled, Obstacles, PadContact,
     PlantConfig, PowderMap, Preston, Surface,
@@ -71,8 +70,8 @@ mod types;
 /// The dynamics a simulated arm runs on: the model with the plant's mass error.
 type PlantModel = MassScaled<RobotModel>;
 pub use types::{
-    Collision, ExecConfig, ExecResult, Faults, Move, POWDER_EVERY, Snapshot, StripLog, WIPE_SPEED,
-    dirt_grid,
+    Collision, ExecConfig, ExecResult, Faults, Move, POWDER_EVERY, Snapshot, StripLog, WIPE_BLEND,
+    WIPE_SPEED, dirt_grid,
 };
 
 struct ArmSim {
@@ -84,7 +83,6 @@ struct ArmSim {
     hold: Vec<f64>,
     zeros: Vec<f64>,
     poses: Vec<Pose>,
-    limits: Vec<JointLimits>,
 }
 
 impl ArmSim {
@@ -101,6 +99,8 @@ impl ArmSim {
 pub struct Executor<'a> {
     bed: &'a Testbed,
     cfg: ExecConfig,
+    /// The plan's execution settings.
+    settings: JobSettings,
     arms: [ArmSim; 2],
     obstacles: Obstacles,
     truth: Vec<ObstacleSpec>,
@@ -200,20 +200,21 @@ pub fn perceived(
 }
 
 impl<'a> Executor<'a> {
-    /// An executor of a job of `spec` whose obstacles truly are `truth` (see
-    /// [`on_true_surface`]; the planner was told `spec.obstacles`), the surface
-    /// `cfg.faults.table_dz` higher than the scene.
+    /// An executor of `job` (its arms start where the plan starts them) whose obstacles
+    /// truly are `truth` (see [`on_true_surface`]; the planner was told
+    /// `job.obstacles`), the surface `cfg.faults.table_dz` higher than the scene.
     pub fn new(
         bed: &'a Testbed,
-        spec: &TaskSpec,
+        job: &JobPlan,
         truth: &[ObstacleSpec],
         cfg: ExecConfig,
     ) -> Result<Self> {
         let f = cfg.faults;
-        if !(cfg.force > 0.0
-            && cfg.wipe_speed > 0.0
-            && cfg.speed_scale > 0.0
-            && cfg.speed_scale <= 1.0)
+        let settings = job.settings;
+        if !(settings.force_n > 0.0
+            && settings.wipe_speed_m_s > 0.0
+            && settings.speed_scale > 0.0
+            && settings.speed_scale <= 1.0)
         {
             bail!("force and wipe speed must be positive and the speed scale in (0, 1]");
         }
@@ -239,7 +240,7 @@ impl<'a> Executor<'a> {
         let pad_half = tool.pad_size.map(|s| s / 2.0);
         let pad_stiffness = tool.stiffness;
         let preston = Preston::calibrated(
-            cfg.force,
+            settings.force_n,
             4.0 * pad_half[0] * pad_half[1],
             2.0 * pad_half[1],
             0.97,
@@ -256,7 +257,7 @@ impl<'a> Executor<'a> {
             let a = bed.arm(id);
             let model: RobotModel = (*a.model).clone();
             let dof = model.dof();
-            let q0 = spec.arms[id.index()].home.clone();
+            let q0 = job.arms[id.index()].initial.clone();
             let mut pcfg = PlantConfig::new(dof);
             pcfg.friction = JointFriction::typical(dof);
             pcfg.tau_max = model.joint_limits().iter().map(|l| l.effort).collect();
@@ -301,7 +302,6 @@ impl<'a> Executor<'a> {
             Ok(ArmSim {
                 bed: ArmRig::new(plant, sensor, None),
                 ctrl,
-                limits: model.joint_limits().to_vec(),
                 model: Arc::new(model),
                 base: a.base,
                 hold: q0,
@@ -341,6 +341,7 @@ impl<'a> Executor<'a> {
         Ok(Self {
             bed,
             cfg,
+            settings,
             arms,
             obstacles,
             truth,
@@ -367,12 +368,13 @@ impl<'a> Executor<'a> {
         })
     }
 
-    /// Runs every step of `plan`; at the end lifts the obstacles off the map.
-    pub fn run(mut self, plan: &TaskPlan, on_step: &dyn Fn(usize, usize)) -> Result<ExecResult> {
-        let n = plan.steps.len();
-        for (i, step) in plan.steps.iter().enumerate() {
+    /// Runs every step of `job` (the plan this executor was made for); at the end lifts
+    /// the obstacles off the map.
+    pub fn run(mut self, job: &JobPlan, on_step: &dyn Fn(usize, usize)) -> Result<ExecResult> {
+        let n = job.steps.len();
+        for (i, step) in job.steps.iter().enumerate() {
             on_step(i, n);
-            let segs = &step.segments;
+            let segs = &step.motions;
             match &step.transition {
                 Transition::Grasp { obstacle, .. } => {
                     for s in segs {
@@ -385,18 +387,24 @@ impl<'a> Executor<'a> {
                     let (first, rest) = segs.split_first().context("a place without motions")?;
                     let stopped = self.free_guarded(first, true)?;
                     self.dwell(first.arm, 0.2)?;
-                    let planned = match step.state.obstacles.get(*obstacle) {
+                    let planned = match step.after.obstacles.get(*obstacle) {
                         Some(tamp_planner::ObstacleState::Resting { pose }) => xy_yaw(pose),
                         _ => bail!("the plan's place of obstacle {obstacle} leaves it held"),
                     };
                     self.release(*obstacle, planned)?;
                     for (k, s) in rest.iter().enumerate() {
                         if k == 0 && stopped {
-                            // the box touched down early: back off from where the hand is
-                            let mut s = s.clone();
-                            if let Some(q0) = s.path.first_mut() {
+                            // the box touched down early: back off from where the hand
+                            // is, the motion timed again from there
+                            let mut path = s.path();
+                            if let Some(q0) = path.first_mut() {
                                 q0.clone_from(&self.arms[s.arm.index()].hold);
                             }
+                            let limits = scaled_limits(self.bed, s.arm, self.settings.speed_scale);
+                            let s = Motion {
+                                knots: time_path(&path, &limits)?,
+                                ..s.clone()
+                            };
                             self.free(&s)?;
                         } else {
                             self.free(s)?;
@@ -406,22 +414,22 @@ impl<'a> Executor<'a> {
                 Transition::Wipe { strip, .. } => {
                     let mut k = 0;
                     while k < segs.len() {
-                        if let SegmentKind::Approach { strip: s } = segs[k].kind {
+                        if let SegmentKind::Approach { strip: s } = segs[k].segment {
                             let (a, w, r) = (
                                 &segs[k],
                                 segs.get(k + 1).context("an approach without its wipe")?,
                                 segs.get(k + 2).context("a wipe without its retreat")?,
                             );
                             if s != *strip
-                                || w.kind != (SegmentKind::Wipe { strip: s })
-                                || r.kind != (SegmentKind::Retreat { strip: s })
+                                || w.segment != (SegmentKind::Wipe { strip: s })
+                                || r.segment != (SegmentKind::Retreat { strip: s })
                             {
                                 bail!(
                                     "the wipe of strip {strip} is not approach, wipe and retreat \
                                      of that strip: {:?}, {:?}, {:?}",
-                                    a.kind,
-                                    w.kind,
-                                    r.kind
+                                    a.segment,
+                                    w.segment,
+                                    r.segment
                                 );
                             }
                             self.wipe(*strip, a, w, r)?;
@@ -442,13 +450,13 @@ impl<'a> Executor<'a> {
                     // the hand (fingers open, no closing) and pushed along the surface
                     // (no place guard); let go where it ends, as after a place; back off
                     for s in segs {
-                        match s.kind {
+                        match s.segment {
                             SegmentKind::Transfer { .. } => {
                                 self.dwell(s.arm, 0.2)?;
                                 self.grasp(*obstacle)?;
                                 self.free(s)?;
                                 self.dwell(s.arm, 0.2)?;
-                                let planned = match step.state.obstacles.get(*obstacle) {
+                                let planned = match step.after.obstacles.get(*obstacle) {
                                     Some(tamp_planner::ObstacleState::Resting { pose }) => {
                                         xy_yaw(pose)
                                     }
@@ -733,75 +741,59 @@ impl<'a> Executor<'a> {
         Ok(())
     }
 
-    /// A planned free segment: the polyline, timed rest to rest.
-    fn free(&mut self, seg: &Segment) -> Result<()> {
+    /// A planned free motion, followed knot to knot.
+    fn free(&mut self, seg: &Motion) -> Result<()> {
         self.free_guarded(seg, false).map(|_| ())
     }
 
     /// [`Self::free`]; with `guard`, the motion stops where the contact force on what the
     /// arm carries first exceeds [`PLACE_FORCE`] (a box put down on a surface higher than
     /// planned), and the arm is held there. Returns whether it stopped early.
-    fn free_guarded(&mut self, seg: &Segment, guard: bool) -> Result<bool> {
+    fn free_guarded(&mut self, seg: &Motion, guard: bool) -> Result<bool> {
         let arm = seg.arm;
-        let contact = match seg.kind {
+        let contact = match seg.segment {
             SegmentKind::Reach { obstacle } | SegmentKind::Release { obstacle } => Some(obstacle),
             _ => None,
         };
-        check_dof(seg, self.arms[arm.index()].hold.len())?;
-        self.begin_segment(arm, &format!("{:?}", seg.kind), contact)?;
-        let start = self.arms[arm.index()].hold.clone();
-        if let Some(q0) = seg.path.first()
-            && max_abs_diff(q0, &start) > 1e-6
-        {
+        if seg.interpolation != Interpolation::ConstantAcceleration {
             bail!(
-                "segment {:?} of the {} starts {:.2e} rad away from where the arm is held",
-                seg.kind,
+                "a free {:?} motion of the {} is {:?}",
+                seg.segment,
                 arm.name(),
-                max_abs_diff(q0, &start)
+                seg.interpolation
             );
         }
-        let length: f64 = seg
-            .path
-            .windows(2)
-            .map(|w| max_abs_diff(&w[0], &w[1]))
-            .sum();
-        if seg.path.len() < 2 || length < 1e-9 {
+        check_dof(seg, self.arms[arm.index()].hold.len())?;
+        self.begin_segment(arm, &format!("{:?}", seg.segment), contact)?;
+        let start = self.arms[arm.index()].hold.clone();
+        if let Some(k0) = seg.knots.first()
+            && max_abs_diff(&k0.q, &start) > 1e-6
+        {
+            bail!(
+                "motion {:?} of the {} starts {:.2e} rad away from where the arm is held",
+                seg.segment,
+                arm.name(),
+                max_abs_diff(&k0.q, &start)
+            );
+        }
+        if seg.knots.len() < 2 || seg.length() < 1e-9 {
             return Ok(false);
         }
-        let s = self.cfg.speed_scale;
-        let limits: Vec<JointLimits> = self.arms[arm.index()]
-            .limits
-            .iter()
-            .map(|l| JointLimits {
-                velocity: l.velocity * s,
-                acceleration: l.acceleration * s,
-                ..*l
-            })
-            .collect();
-        let traj = parameterize(
-            Curve::polyline(&seg.path)?,
-            &limits,
-            &TimingConfig::default(),
-        )
-        .with_context(|| format!("timing {:?} of the {}", seg.kind, arm.name()))?;
-        let n = (traj.duration() / DT).ceil() as usize;
-        let dof = limits.len();
+        let duration = seg.duration();
+        let n = (duration / DT).ceil() as usize;
+        let dof = start.len();
         let (mut q, mut qd, mut qdd) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
         // the guard watches the last few centimetres of the tool's way down only
         let model = Arc::clone(&self.arms[arm.index()].model);
         let tool = self.bed.arm(arm).tool_link;
-        let goal = match seg.path.last() {
-            Some(q) => model.link_pose(q, tool)?.translation.vector,
+        let goal = match seg.knots.last() {
+            Some(k) => model.link_pose(&k.q, tool)?.translation.vector,
             None => Vector3::zeros(),
         };
         for k in 1..=n + 100 {
-            let t = (k as f64 * DT).min(traj.duration());
-            traj.sample_into(t, &mut q, &mut qd, &mut qdd);
-            if k > n {
-                // at rest at the end (the sample at the duration keeps the last deceleration)
-                qd.fill(0.0);
-                qdd.fill(0.0);
-            }
+            let t = (k as f64 * DT).min(duration);
+            // at rest at the end
+            sample_knots(&seg.knots, t, &mut q, &mut qd, &mut qdd);
             let rec = self.tick(arm, &q, &qd, &qdd, None)?;
             let a = &mut self.arms[arm.index()];
             let e = max_abs_diff(a.bed.plant.q(), &q);
@@ -815,8 +807,8 @@ impl<'a> Executor<'a> {
                 return Ok(true);
             }
         }
-        if let Some(last) = seg.path.last() {
-            self.arms[arm.index()].hold.clone_from(last);
+        if let Some(last) = seg.knots.last() {
+            self.arms[arm.index()].hold.clone_from(&last.q);
         }
         Ok(false)
     }
@@ -876,20 +868,24 @@ impl<'a> Executor<'a> {
     }
 }
 
-/// Fails unless every waypoint of `seg` has `dof` values.
-fn check_dof(seg: &Segment, dof: usize) -> Result<()> {
-    if let Some(q) = seg.path.iter().find(|q| q.len() != dof) {
+/// Fails unless every knot of `seg` has `dof` values.
+fn check_dof(seg: &Motion, dof: usize) -> Result<()> {
+    if let Some(k) = seg
+        .knots
+        .iter()
+        .find(|k| k.q.len() != dof || k.qd.len() != dof || k.qdd.len() != dof)
+    {
         bail!(
-            "a {:?} segment of the {} has a waypoint of {} values, the arm has {dof} joints",
-            seg.kind,
+            "a {:?} motion of the {} has a knot of {} values, the arm has {dof} joints",
+            seg.segment,
             seg.arm.name(),
-            q.len()
+            k.q.len()
         );
     }
     Ok(())
 }
 
-fn seg_arm(segs: &[Segment]) -> Result<ArmId> {
+fn seg_arm(segs: &[Motion]) -> Result<ArmId> {
     segs.first()
         .map(|s| s.arm)
         .context("a step without motions")

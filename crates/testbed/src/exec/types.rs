@@ -23,15 +23,13 @@ pub struct Faults {
 /// The pad's speed along a strip (m/s) that the test bed's commands wipe at.
 pub const WIPE_SPEED: f64 = 0.1;
 
-/// Execution settings.
+/// How long the wipe's speed blends in at the start of a strip and out at its end (s).
+pub const WIPE_BLEND: f64 = 0.25;
+
+/// Execution settings (the force, wipe speed and speed scale are the plan's,
+/// [`crate::job::JobSettings`]).
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 pub struct ExecConfig {
-    /// Desired normal force (N).
-    pub force: f64,
-    /// Tool speed along a strip (m/s).
-    pub wipe_speed: f64,
-    /// Free motions use this fraction of the joint velocity and acceleration limits.
-    pub speed_scale: f64,
     /// Rate of the recorded snapshots (Hz).
     pub record_hz: f64,
     /// Unmodelled effects.

@@ -25,40 +25,41 @@ impl Executor<'_> {
     pub(super) fn wipe(
         &mut self,
         strip: usize,
-        approach: &Segment,
-        wipe: &Segment,
-        retreat: &Segment,
+        approach: &Motion,
+        wipe: &Motion,
+        retreat: &Motion,
     ) -> Result<()> {
         let arm = ArmId::Wiper;
         for s in [approach, wipe, retreat] {
             if s.arm != arm {
                 bail!(
                     "strip {strip}: a {:?} segment of the {}",
-                    s.kind,
+                    s.segment,
                     s.arm.name()
                 );
             }
             check_dof(s, self.arms[arm.index()].hold.len())?;
         }
+        let force = match wipe.force_n {
+            Some(f) if f > 0.0 => f,
+            f => bail!("strip {strip}: the wipe asks for a force of {f:?} N"),
+        };
         let w = &self.arms[arm.index()];
         let model = Arc::clone(&w.model);
         let tool = self.bed.arm(arm).tool_link;
         let inv = w.base.inverse();
         let dof = model.dof();
         let normal = inv.rotation * Vector3::z();
-        let task = ForceTask {
-            normal,
-            force: self.cfg.force,
-        };
-        let delta = self.cfg.force / self.pad_stiffness;
+        let task = ForceTask { normal, force };
+        let delta = force / self.pad_stiffness;
         let planned_z = (inv * Point3::new(0.0, 0.0, self.bed.scene.surface_height())).z;
         let (q_hover, q_contact) = (
-            approach.path.first().context("empty approach")?.clone(),
-            approach.path.last().context("empty approach")?.clone(),
+            approach.knots.first().context("empty approach")?.q.clone(),
+            approach.knots.last().context("empty approach")?.q.clone(),
         );
         let hover = model.link_pose(&q_hover, tool)?;
         let contact = model.link_pose(&q_contact, tool)?;
-        self.begin_segment(arm, &format!("{:?}", approach.kind), None)?;
+        self.begin_segment(arm, &format!("{:?}", approach.segment), None)?;
         // tare the F/T sensor in free air at the hover pose
         let zeros = vec![0.0; dof];
         let mut sum = Vector3::zeros();
@@ -113,7 +114,7 @@ impl Executor<'_> {
         };
         // ---- guarded descent from hover to the compressed height, then slowly deeper
         let d_desc = hover.translation.vector.dot(&normal) - (planned_z - delta);
-        let t_desc = (1.875 * d_desc.abs() / 0.04).max(1.0);
+        let t_desc = crate::job::contact_move_time(d_desc);
         let n_desc = (t_desc / DT).ceil() as usize;
         let n_guard = ((GUARD_DEPTH - delta) / GUARD_SPEED / DT).ceil() as usize;
         let mut q_ref = q_hover.clone();
@@ -155,7 +156,7 @@ impl Executor<'_> {
             step(self, &q_ref, Some(task), &mut log)?;
         }
         for _ in 0..5000 {
-            if self.arms[0].ctrl.info().force_ref >= self.cfg.force - 1e-9 {
+            if self.arms[0].ctrl.info().force_ref >= force - 1e-9 {
                 break;
             }
             step(self, &q_ref, Some(task), &mut log)?;
@@ -166,9 +167,9 @@ impl Executor<'_> {
         }
         log.t_ramp_end = self.t;
         // ---- the wipe: the planned path's tool poses at the pressed height
-        self.begin_segment(arm, &format!("{:?}", wipe.kind), None)?;
-        let poses: Vec<Pose> = wipe
-            .path
+        self.begin_segment(arm, &format!("{:?}", wipe.segment), None)?;
+        let path = wipe.path();
+        let poses: Vec<Pose> = path
             .iter()
             .map(|q| model.link_pose(q, tool))
             .collect::<tamp_core::Result<_>>()?;
@@ -178,16 +179,16 @@ impl Executor<'_> {
             s_at.push(s_at[s_at.len() - 1] + d);
         }
         let len = s_at.last().copied().unwrap_or(0.0);
-        let ta = 0.25;
-        let n_wipe = ((len / self.cfg.wipe_speed + ta) / DT).ceil() as usize;
+        let (ta, speed) = (WIPE_BLEND, self.settings.wipe_speed_m_s);
+        let n_wipe = ((len / speed + ta) / DT).ceil() as usize;
         let mut qi = vec![0.0; dof];
         let (mut se_f, mut se_xy) = (0.0, 0.0);
         for k in 1..=n_wipe {
-            let s = cruise(k as f64 * DT, len, self.cfg.wipe_speed, ta);
+            let s = cruise(k as f64 * DT, len, speed, ta);
             let i = s_at
                 .partition_point(|x| *x <= s)
                 .clamp(1, s_at.len().max(2) - 1);
-            let (a, b) = (&wipe.path[i - 1], &wipe.path[i.min(wipe.path.len() - 1)]);
+            let (a, b) = (&path[i - 1], &path[i.min(path.len() - 1)]);
             let h = s_at[i] - s_at[i - 1];
             let u = if h > 1e-12 {
                 ((s - s_at[i - 1]) / h).clamp(0.0, 1.0)
@@ -203,7 +204,7 @@ impl Executor<'_> {
             let f = rec.normal_force;
             log.force_min_n = log.force_min_n.min(f);
             log.force_max_n = log.force_max_n.max(f);
-            se_f += (f - self.cfg.force).powi(2);
+            se_f += (f - force).powi(2);
             let e = rec.pad_pose.translation.vector - target.translation.vector;
             se_xy += (e - normal * e.dot(&normal)).norm_squared();
             log.samples += 1;
@@ -221,7 +222,7 @@ impl Executor<'_> {
             .map(|(_, f)| *f)
             .fold(f64::INFINITY, f64::min);
         // ---- release: force withdrawn while the pad rises to the bare surface
-        self.begin_segment(arm, &format!("{:?}", retreat.kind), None)?;
+        self.begin_segment(arm, &format!("{:?}", retreat.segment), None)?;
         let end = model.link_pose(&q_ref, tool)?;
         let n_rel = (0.6 / DT) as usize;
         for k in 1..=n_rel {
@@ -231,11 +232,11 @@ impl Executor<'_> {
             step(self, &q_ref, None, &mut log)?;
         }
         // ---- lift to the planned hover pose at the strip's end
-        let q_lift = retreat.path.last().context("empty retreat")?.clone();
+        let q_lift = retreat.knots.last().context("empty retreat")?.q.clone();
         let lift = model.link_pose(&q_lift, tool)?;
         let from = model.link_pose(&q_ref, tool)?;
         let d = (lift.translation.vector - from.translation.vector).norm();
-        let n_lift = ((1.875 * d / 0.04).max(1.0) / DT).ceil() as usize;
+        let n_lift = (crate::job::contact_move_time(d) / DT).ceil() as usize;
         for k in 1..=n_lift {
             let s = min_jerk(k as f64 / n_lift as f64);
             let target = Pose::from_parts(
