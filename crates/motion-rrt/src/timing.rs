@@ -488,7 +488,8 @@ pub fn parameterize(
     let mut grid = vec![0.0];
     let mut is_stop = vec![true];
     for w in breaks.windows(2) {
-        let k = ((w[1] - w[0]) / ds).ceil().max(1.0) as usize;
+        // two intervals at least: both ends of a piece are stops, at rest
+        let k = ((w[1] - w[0]) / ds).ceil().max(2.0) as usize;
         for i in 1..=k {
             grid.push(w[0] + (w[1] - w[0]) * i as f64 / k as f64);
             is_stop.push(i == k);

@@ -309,3 +309,25 @@ fn a_polylines_knots_give_its_trajectory_back_at_every_instant() {
     sample_knots(&bad, t, &mut q, &mut qd, &mut qdd);
     assert!((q[1] - traj.sample(t).0[1]).abs() > 1e-6);
 }
+
+#[test]
+fn a_piece_shorter_than_the_grid_between_two_corners_is_timed() {
+    // 1 mrad between two corners: shorter than the 5 mrad grid spacing
+    let path = vec![
+        vec![0.0, 0.0],
+        vec![0.5, 0.0],
+        vec![0.5, 0.001],
+        vec![0.0, 0.4],
+    ];
+    let traj = parameterize(
+        Curve::polyline(&path).expect("valid"),
+        &[lim(1.0, 2.0), lim(1.0, 2.0)],
+        &TimingConfig::default(),
+    )
+    .expect("timed");
+    let (q, _, _) = traj.sample(traj.duration());
+    assert!(
+        (q[0] - 0.0).abs() < 1e-12 && (q[1] - 0.4).abs() < 1e-12,
+        "{q:?}"
+    );
+}

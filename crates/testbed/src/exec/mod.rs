@@ -394,12 +394,10 @@ impl<'a> Executor<'a> {
                     self.release(*obstacle, planned)?;
                     for (k, s) in rest.iter().enumerate() {
                         if k == 0 && stopped {
-                            // the box touched down early: back off from where the hand
-                            // is, the motion timed again from there
-                            let mut path = s.path();
-                            if let Some(q0) = path.first_mut() {
-                                q0.clone_from(&self.arms[s.arm.index()].hold);
-                            }
+                            // the box touched down early: back off straight from where
+                            // the hand is to where the retreat ends, timed again
+                            let end = s.knots.last().context("an empty retreat")?.q.clone();
+                            let path = vec![self.arms[s.arm.index()].hold.clone(), end];
                             let limits = scaled_limits(self.bed, s.arm, self.settings.speed_scale);
                             let s = Motion {
                                 knots: time_path(&path, &limits)?,
