@@ -1,7 +1,10 @@
 //! `cargo xtask bench-plan`: the paper's Table 2 on the test bed. For each obstacle
 //! count and each prediction setting, whole clear-and-wipe jobs are planned on seeded
-//! random scenes (the same scenes with and without prediction) and the planning time,
-//! success rate, motion plans tried and rule prunes are reported.
+//! random scenes (the same scenes with and without prediction) and the planning time
+//! (the search; re-validation and timing excluded), success rate, motion plans tried,
+//! rule prunes and the plans' quality (obstacle moves, pushes, motion time) are
+//! reported. `--detections FILE` plans one job at known poses instead, with different
+//! planner seeds.
 
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -15,6 +18,7 @@ use tamp_planner::{RuleSwitches, TaskPlanner, TaskPlannerConfig, TaskSpec, rando
 use testbed::Testbed;
 use testbed::bed::{mix, motion_planners};
 use testbed::census::census;
+use testbed::job::{JobPlan, JobSettings};
 
 /// The longest job timeout taken (s): a day.
 const MAX_TIMEOUT_S: f64 = 86_400.0;
@@ -35,6 +39,15 @@ pub struct Args {
     /// Seed of the scenes and the planner.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Plan the job of this detections file (obstacles at known poses) instead of
+    /// random ones, `--trials` times with different planner seeds (`--obstacles` is
+    /// then ignored).
+    #[arg(long)]
+    pub detections: Option<PathBuf>,
+    /// Obstacles grown by this in the plane and in height while planning (mm, as
+    /// `cargo xtask plan` and `eval-wipe` do with 5,10; Table 2 with none).
+    #[arg(long, value_delimiter = ',', default_value = "0,0")]
+    pub margins_mm: Vec<f64>,
     /// Whole-job timeout (s).
     #[arg(long, default_value_t = 10.0)]
     pub timeout: f64,
@@ -77,12 +90,21 @@ pub struct Row {
     pub success: f64,
     /// Planning time of the solved jobs (s).
     pub time_s_min: f64,
+    /// Median planning time of the solved jobs (s).
+    pub time_s_median: f64,
     /// Mean planning time of the solved jobs (s).
     pub time_s_mean: f64,
     /// Largest planning time of the solved jobs (s).
     pub time_s_max: f64,
     /// Mean motion plans tried per job.
     pub motion_plans: f64,
+    /// Mean obstacle moves (places) per solved job.
+    pub moves: f64,
+    /// Mean pushes per solved job.
+    pub pushes: f64,
+    /// Mean motion time of the solved jobs' timed plans (s; `testbed::job`: free motions
+    /// at 0.3 of the limits, wipes at 0.1 m/s).
+    pub motion_s: f64,
     /// Mean prunes per job: swept box, object / tool, robot scope.
     pub prunes: [f64; 3],
 }
@@ -94,7 +116,29 @@ pub fn run(args: Args) -> Result<()> {
         .scene
         .unwrap_or_else(|| root.join("assets/scenes/testbed.toml"));
     let models = args.models.unwrap_or_else(|| root.join("assets/models"));
-    let bed = Testbed::load(&scene, &models)?;
+    let mut bed = Testbed::load(&scene, &models)?;
+    if let Some(p) = &args.detections {
+        let d = tamp_planner::known::Detections::from_file(p)?;
+        bed.scene = bed
+            .scene
+            .with_detections(d)
+            .with_context(|| format!("detections {}", p.display()))?;
+    }
+    let known = bed.scene.placed_obstacles()?;
+    let counts = if args.detections.is_some() {
+        vec![known.len() as u32]
+    } else {
+        args.obstacles.clone()
+    };
+    let margins = match args.margins_mm[..] {
+        [xy, z] if (0.0..50.0).contains(&xy) && (0.0..50.0).contains(&z) => {
+            nalgebra::Vector3::new(xy, xy, z) * 1e-3
+        }
+        _ => bail!(
+            "--margins-mm takes XY,Z in [0, 50) mm, got {:?}",
+            args.margins_mm
+        ),
+    };
     if args.trials == 0 {
         bail!("--trials must be at least 1");
     }
@@ -118,30 +162,39 @@ pub fn run(args: Args) -> Result<()> {
             models.display()
         );
     }
-    let total = (args.obstacles.len() * settings.len() * args.trials) as u64;
+    let total = (counts.len() * settings.len() * args.trials) as u64;
     let bar = ProgressBar::new(total).with_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} jobs {msg} [{elapsed}]")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let strip = bed.strip_planner();
     let mut rows = Vec::new();
-    for &n in &args.obstacles {
-        let (a, b) = mix(n);
+    for &n in &counts {
+        let (a, b) = if args.detections.is_some() {
+            (0, 0)
+        } else {
+            mix(n)
+        };
         for &prediction in &settings {
             bar.set_message(format!(
                 "{n} obstacles, prediction {}",
                 if prediction { "on" } else { "off" }
             ));
             let mut times = Vec::new();
+            let (mut moves, mut pushes, mut motion_s) = (0usize, 0usize, 0.0);
             let mut plans = 0u64;
             let mut prunes = [0u64; 3];
             for t in 0..args.trials {
                 let scene_seed = args.seed ^ (u64::from(n) << 32) ^ t as u64;
                 let mut srng = Pcg64Mcg::seed_from_u64(scene_seed);
-                let obstacles = random_obstacles(&bed.scene, &[("A", a), ("B", b)], &mut srng)
-                    .with_context(|| format!("placing {n} obstacles"))?;
+                let obstacles = if args.detections.is_some() {
+                    known.clone()
+                } else {
+                    random_obstacles(&bed.scene, &[("A", a), ("B", b)], &mut srng)
+                        .with_context(|| format!("placing {n} obstacles"))?
+                };
                 let spec = TaskSpec::from_scene(&bed.scene, obstacles)?;
-                let geometry = bed.geometry(&spec)?;
+                let geometry = bed.geometry_with_margins(&spec, margins)?;
                 let mut stuck = Vec::new();
                 if args.census {
                     let mut crng = Pcg64Mcg::seed_from_u64(scene_seed);
@@ -179,6 +232,11 @@ pub fn run(args: Args) -> Result<()> {
                                 "job {t} with {n} obstacles: segment {j} of step {i} fails re-validation"
                             );
                         }
+                        let job =
+                            JobPlan::new(&bed, &spec, &plan, JobSettings::default(), 0.0, margins)?;
+                        moves += job.totals.obstacle_moves;
+                        pushes += job.totals.pushes;
+                        motion_s += job.totals.motion_s;
                         (plan.stats, true)
                     }
                     Err(tamp_planner::TaskError::Timeout { stats, cause }) => {
@@ -239,7 +297,14 @@ pub fn run(args: Args) -> Result<()> {
                 bar.inc(1);
             }
             let k = args.trials.max(1) as f64;
+            let solved = times.len().max(1) as f64;
             let (lo, mean, hi) = summary(&times);
+            times.sort_by(f64::total_cmp);
+            let median = match times.len() {
+                0 => f64::NAN,
+                n if n % 2 == 1 => times[n / 2],
+                n => 0.5 * (times[n / 2 - 1] + times[n / 2]),
+            };
             rows.push(Row {
                 obstacles: n,
                 a,
@@ -248,9 +313,13 @@ pub fn run(args: Args) -> Result<()> {
                 trials: args.trials,
                 success: times.len() as f64 / k,
                 time_s_min: lo,
+                time_s_median: median,
                 time_s_mean: mean,
                 time_s_max: hi,
                 motion_plans: plans as f64 / k,
+                moves: moves as f64 / solved,
+                pushes: pushes as f64 / solved,
+                motion_s: motion_s / solved,
                 prunes: prunes.map(|p| p as f64 / k),
             });
         }
@@ -284,28 +353,40 @@ fn summary(v: &[f64]) -> (f64, f64, f64) {
 
 fn print_table(rows: &[Row]) {
     outln!(
-        "{:>10} {:>6} {:>10} {:>8} {:>9} {:>9} {:>9} {:>8} {:>22}",
+        "{:>10} {:>6} {:>10} {:>8} {:>9} {:>9} {:>9} {:>9} {:>8} {:>6} {:>6} {:>8} {:>22}",
         "obstacles",
         "(A,B)",
         "prediction",
         "success",
         "min s",
+        "median s",
         "mean s",
         "max s",
         "motions",
+        "moves",
+        "pushes",
+        "motion s",
         "prunes swept/obj/robot"
     );
     for r in rows {
         outln!(
-            "{:>10} {:>6} {:>10} {:>7.0}% {:>9.3} {:>9.3} {:>9.3} {:>8.1} {:>8.1}/{:.1}/{:.1}",
+            "{:>10} {:>6} {:>10} {:>7.0}% {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>8.1} {:>6.2} {:>6.2} {:>8.1} {:>8.1}/{:.1}/{:.1}",
             r.obstacles,
-            format!("({},{})", r.a, r.b),
+            if r.a + r.b == 0 && r.obstacles > 0 {
+                "known".to_owned()
+            } else {
+                format!("({},{})", r.a, r.b)
+            },
             if r.prediction { "yes" } else { "no" },
             100.0 * r.success,
             r.time_s_min,
+            r.time_s_median,
             r.time_s_mean,
             r.time_s_max,
             r.motion_plans,
+            r.moves,
+            r.pushes,
+            r.motion_s,
             r.prunes[0],
             r.prunes[1],
             r.prunes[2],

@@ -96,16 +96,17 @@ impl Detections {
     pub fn from_json_str(text: &str) -> SceneResult<Self> {
         serde_json::from_str(text).map_err(|e| SceneError::Parse(e.to_string()))
     }
+}
 
-    /// The largest standard deviation of a detection's position in the plane (m; 0
-    /// when no covariance is given).
-    pub fn max_xy_sigma(&self) -> f64 {
-        self.obstacles
-            .iter()
-            .filter_map(|o| o.covariance.as_ref())
-            .map(|c| c[0][0].max(c[1][1]).max(0.0).sqrt())
-            .fold(0.0, f64::max)
-    }
+/// The largest standard deviation of a position in the plane among `placed` (m; 0 when
+/// none gives a covariance).
+fn max_xy_sigma(placed: &[PlacedObstacle]) -> f64 {
+    placed
+        .iter()
+        .filter_map(|o| o.covariance.as_ref())
+        .filter(|c| c.len() >= 2 && c[0].len() >= 2 && c[1].len() >= 2)
+        .map(|c| c[0][0].max(c[1][1]).max(0.0).sqrt())
+        .fold(0.0, f64::max)
 }
 
 impl Scene {
@@ -117,6 +118,12 @@ impl Scene {
         s.obstacles.placed = detections.obstacles;
         s.validate()?;
         Ok(s)
+    }
+
+    /// The largest standard deviation of a placed obstacle's position in the plane, from
+    /// the covariances given (m; 0 when none is): what a planning margin should cover.
+    pub fn placed_xy_sigma(&self) -> f64 {
+        max_xy_sigma(&self.obstacles.placed)
     }
 
     /// The obstacles at known poses, resting on the surface.
@@ -354,6 +361,13 @@ mod tests {
         };
         let k = s.with_detections(d.clone()).expect("valid");
         assert!(k.obstacles.count.is_empty());
+        assert_eq!(k.placed_xy_sigma(), 0.0);
+        let mut c = d.clone();
+        let mut cov = vec![vec![0.0; 6]; 6];
+        (cov[0][0], cov[1][1]) = (4e-6, 9e-6);
+        c.obstacles[1].covariance = Some(cov);
+        let sigma = s.with_detections(c).expect("valid").placed_xy_sigma();
+        assert!((sigma - 3e-3).abs() < 1e-12, "{sigma}");
         let specs = k.placed_obstacles().expect("specs");
         assert_eq!(specs.len(), 2);
         assert!((specs[1].initial.translation.x - 0.1).abs() < 1e-12);

@@ -34,7 +34,7 @@ pub struct TestbedGeometry<'a> {
     /// How every obstacle is modelled (but one the hand closes on).
     margins: Inflate,
     /// With a height margin: the gripper arm against the surface raised by it.
-    gripper_floor: Option<ArmChecker>,
+    gripper_floor: Option<Box<dyn MotionValidator + Send + Sync>>,
     /// The gripper's hand and fingers (the primitives rigidly attached to its tool
     /// link), in the tool frame: the tool rule holds them against the table and the
     /// surface as well as against the obstacles.
@@ -292,7 +292,7 @@ impl<'a> TestbedGeometry<'a> {
             let slab = Shape::Box {
                 half_extents: scene.surface.half_extents(),
             };
-            Some(gripper_against("surface margin", &slab, floor)?)
+            Some(fast(gripper_against("surface margin", &slab, floor)?))
         } else {
             None
         };
@@ -357,14 +357,23 @@ impl TestbedGeometry<'_> {
         v: Box<dyn MotionValidator + 'b>,
     ) -> Box<dyn MotionValidator + 'b> {
         match (&self.gripper_floor, arm) {
-            (Some(floor), ArmId::Gripper) => Box::new(Both(v, floor)),
+            (Some(floor), ArmId::Gripper) => Box::new(Both(v, floor.as_ref())),
             _ => v,
         }
     }
 }
 
+/// The batched checker of `c`'s snapshot (it accepts exactly the states `c` accepts,
+/// eight at a time), or `c` itself where its kinematics give no kinematic tree.
+fn fast(c: ArmChecker) -> Box<dyn MotionValidator + Send + Sync> {
+    match geom_gjk::BatchChecker::from_checker(&c) {
+        Ok(b) => Box::new(b),
+        Err(_) => Box::new(c),
+    }
+}
+
 /// Valid where both validators are.
-struct Both<'b>(Box<dyn MotionValidator + 'b>, &'b ArmChecker);
+struct Both<'b>(Box<dyn MotionValidator + 'b>, &'b dyn MotionValidator);
 
 impl StateValidator for Both<'_> {
     fn dof(&self) -> usize {
@@ -418,7 +427,7 @@ impl TaskGeometry for TestbedGeometry<'_> {
             .world(state, arm)
             .and_then(|w| ArmChecker::new(&w, self.robots[arm.index()], self.options))
         {
-            Ok(c) => self.with_floor(arm, Box::new(c)),
+            Ok(c) => self.with_floor(arm, fast(c)),
             Err(_) => Box::new(Reject(dof)),
         }
     }
@@ -447,6 +456,8 @@ impl TaskGeometry for TestbedGeometry<'_> {
             self.pose_world(&mut w, state)?;
             Ok(w)
         });
+        // stepped exactly at the resolution: the tool comes within the contact allowance
+        // of the obstacle, where the batched checker's bounds cannot certify a piece
         match world.and_then(|w| ArmChecker::new(&w, self.robots[arm.index()], self.options)) {
             Ok(c) => self.with_floor(arm, Box::new(c)),
             Err(_) => Box::new(Reject(dof)),

@@ -87,7 +87,8 @@ pub struct PlanArgs {
     #[arg(long, default_value_t = 0.0)]
     pub yaw_error_deg: f64,
     /// What the planner allows for not knowing where the obstacles truly are: their
-    /// boxes grown by this in the plane (mm; perception's accuracy) ...
+    /// boxes grown by this in the plane (mm; perception's accuracy; at least twice the
+    /// largest standard deviation a detection's covariance gives) ...
     #[arg(long, default_value_t = 5.0)]
     pub plan_margin_xy_mm: f64,
     /// ... and by this in height (mm; the surface model's accuracy).
@@ -222,9 +223,10 @@ pub fn trial_config(bed: &Testbed, plan: Option<&PlanArgs>, run: Option<&RunArgs
             .map(|(k, n)| (k.clone(), *n))
             .collect(),
         plan_timeout: plan.map_or(0.0, |p| p.plan_timeout),
+        // at least two standard deviations of the detections' positions in the plane
         margins: plan.map_or(nalgebra::Vector3::zeros(), |p| {
-            nalgebra::Vector3::new(p.plan_margin_xy_mm, p.plan_margin_xy_mm, p.plan_margin_z_mm)
-                * 1e-3
+            let xy = (p.plan_margin_xy_mm * 1e-3).max(2.0 * bed.scene.placed_xy_sigma());
+            nalgebra::Vector3::new(xy, xy, p.plan_margin_z_mm * 1e-3)
         }),
         settings: JobSettings {
             force_n: plan.map_or(0.0, |p| p.force),

@@ -9,8 +9,14 @@ impl BatchChecker {
     /// Evaluates the lanes of `s.q`: lower bounds per bound into `s.lo` (at most
     /// `s.caps`), the least upper bound into `s.up`.
     pub(super) fn eval(&self, s: &mut Scratch) {
-        static ARCH: std::sync::LazyLock<pulp::Arch> = std::sync::LazyLock::new(pulp::Arch::new);
-        ARCH.dispatch(Eval { checker: self, s });
+        // compiled for AVX2 and FMA where the CPU has them, also on a CPU with AVX-512:
+        // the lanes are eight f32 wide, and every x86 machine with AVX2 then runs the
+        // same code (the one measured)
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = self.v3 {
+            return pulp::Simd::vectorize(simd, Eval { checker: self, s });
+        }
+        pulp::WithSimd::with_simd(Eval { checker: self, s }, pulp::Scalar);
     }
 
     #[inline(always)]
