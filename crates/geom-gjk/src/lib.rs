@@ -10,7 +10,7 @@ pub mod robot;
 pub mod rules;
 pub mod world;
 
-pub use batch::BatchChecker;
+pub use batch::{BatchChecker, SimdPath};
 pub use checker::{
     ArmChecker, CheckerOptions, CollisionPair, DEFAULT_RESOLUTION, EnvSource, PartSource,
 };

@@ -622,3 +622,46 @@ fn batch_checker_rejects_bad_input() {
 fn batch_checkers_of_different_worlds_share_a_thread() {
     checkers_of_different_worlds_share_a_thread::<BatchChecker>(24);
 }
+
+#[test]
+fn every_simd_path_gives_the_same_bounds_and_answers() {
+    use geom_gjk::SimdPath;
+    let (w, a) = cluttered_world_carrying();
+    let exact = ArmChecker::new(&w, a, CheckerOptions::default()).expect("checker");
+    let paths = [SimdPath::Native, SimdPath::Avx2, SimdPath::Portable].map(|p| {
+        BatchChecker::from_checker(&exact)
+            .expect("a kinematic tree")
+            .with_simd_path(p)
+    });
+    let mut rng = Pcg64::seed_from_u64(31);
+    for _ in 0..300 {
+        let (q, r) = (random_q(&mut rng, 6), random_q(&mut rng, 6));
+        let b: Vec<_> = paths
+            .iter()
+            .map(|c| c.clearance_bounds(&q).expect("bounds"))
+            .collect();
+        for other in &b[1..] {
+            // f32 lanes: the same operations, FMA or not, within rounding
+            assert!(
+                (other.env - b[0].env).abs() < 1e-5,
+                "{other:?} vs {:?}",
+                b[0]
+            );
+            assert!(
+                (other.own - b[0].own).abs() < 1e-5,
+                "{other:?} vs {:?}",
+                b[0]
+            );
+        }
+        let valid: Vec<bool> = paths.iter().map(|c| c.is_valid(&q)).collect();
+        assert!(valid.iter().all(|v| *v == exact.is_valid(&q)), "{q:?}");
+        let motion: Vec<bool> = paths
+            .iter()
+            .map(|c| c.check_motion(&q, &r).is_valid())
+            .collect();
+        assert!(
+            motion.iter().all(|m| *m == motion[0]),
+            "{q:?} -> {r:?}: {motion:?}"
+        );
+    }
+}

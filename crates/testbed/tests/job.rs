@@ -252,3 +252,41 @@ fn a_path_through_an_obstacle_is_refused_naming_the_step() {
     );
     assert!(why.contains("collides"), "{msg}");
 }
+
+#[test]
+fn an_obstacle_that_blocks_no_strip_is_left_where_it_is() {
+    use std::time::Duration;
+    use tamp_planner::{TaskPlanner, TaskPlannerConfig};
+    use testbed::bed::motion_planners;
+    // "spare" lies beside the region
+    let bed = known_bed();
+    let spec = TaskSpec::from_scene(&bed.scene, bed.scene.placed_obstacles().expect("placed"))
+        .expect("spec");
+    let spare = spec
+        .obstacles
+        .iter()
+        .position(|o| o.name == "spare")
+        .expect("spare");
+    let geometry = bed.geometry(&spec).expect("geometry");
+    let strip = bed.strip_planner();
+    let config = TaskPlannerConfig {
+        timeout: Duration::from_secs(20),
+        ..Default::default()
+    };
+    let planner = TaskPlanner::new(&spec, bed.arm_models(true), &geometry, &strip, config);
+    let [mut w, mut g] = motion_planners(&bed).expect("planners");
+    for seed in 0..20 {
+        let mut rng = Pcg64Mcg::seed_from_u64(seed);
+        let p = planner
+            .plan(&mut [&mut w, &mut g], &mut rng)
+            .expect("a plan");
+        assert_eq!(planner.validate_plan(&p), Ok(()), "seed {seed}");
+        assert!(
+            !p.steps.iter().any(|s| matches!(s.transition,
+                Transition::Grasp { obstacle, .. } | Transition::Push { obstacle, .. } if obstacle == spare)),
+            "seed {seed}: the spare obstacle moved"
+        );
+        // the two on strips are moved
+        assert!(p.obstacle_moves() + p.pushes() >= 2, "seed {seed}");
+    }
+}

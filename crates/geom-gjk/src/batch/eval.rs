@@ -3,20 +3,26 @@
 
 use super::bounds::*;
 use super::ops::*;
-use super::{BatchChecker, PlacedBoxStore, Scratch};
+use super::{BatchChecker, PlacedBoxStore, Scratch, SimdPath};
 
 impl BatchChecker {
     /// Evaluates the lanes of `s.q`: lower bounds per bound into `s.lo` (at most
     /// `s.caps`), the least upper bound into `s.up`.
     pub(super) fn eval(&self, s: &mut Scratch) {
-        // compiled for AVX2 and FMA where the CPU has them, also on a CPU with AVX-512:
-        // the lanes are eight f32 wide, and every x86 machine with AVX2 then runs the
-        // same code (the one measured)
+        static ARCH: std::sync::LazyLock<pulp::Arch> = std::sync::LazyLock::new(pulp::Arch::new);
+        let path = self.path;
+        let op = Eval {
+            checker: self,
+            s,
+            portable: path == SimdPath::Portable,
+        };
         #[cfg(target_arch = "x86_64")]
-        if let Some(simd) = self.v3 {
-            return pulp::Simd::vectorize(simd, Eval { checker: self, s });
+        if path == SimdPath::Avx2
+            && let Some(simd) = self.v3
+        {
+            return pulp::Simd::vectorize(simd, op);
         }
-        pulp::WithSimd::with_simd(Eval { checker: self, s }, pulp::Scalar);
+        ARCH.dispatch(op);
     }
 
     #[inline(always)]
@@ -296,6 +302,8 @@ impl BatchChecker {
 pub(super) struct Eval<'a> {
     pub(super) checker: &'a BatchChecker,
     pub(super) s: &'a mut Scratch,
+    /// The portable lane loops even where the CPU has AVX2.
+    pub(super) portable: bool,
 }
 
 impl pulp::WithSimd for Eval<'_> {
@@ -304,7 +312,9 @@ impl pulp::WithSimd for Eval<'_> {
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) {
         #[cfg(target_arch = "x86_64")]
-        if let Some(simd) = self.checker.v3 {
+        if let Some(simd) = self.checker.v3
+            && !self.portable
+        {
             return self.checker.eval_impl(Avx2Ops(simd), self.s);
         }
         self.checker.eval_impl(Portable, self.s);

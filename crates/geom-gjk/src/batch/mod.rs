@@ -214,6 +214,36 @@ pub struct BatchChecker {
     /// intrinsics), checked once when the checker is built.
     #[cfg(target_arch = "x86_64")]
     v3: Option<pulp::x86::V3>,
+    /// Which code the batches run.
+    path: SimdPath,
+}
+
+/// Which code a [`BatchChecker`]'s batches run. Every path gives the same answers (a
+/// test checks it); they differ in speed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum SimdPath {
+    /// The best the CPU offers: the AVX2 + FMA lane operations where it has them (in
+    /// code compiled for AVX-512 where it has that too), the portable loops elsewhere.
+    #[default]
+    Native,
+    /// The AVX2 + FMA lane operations in code compiled for AVX2: what a CPU without
+    /// AVX-512 runs (the portable loops where the CPU lacks AVX2).
+    Avx2,
+    /// The portable lane loops.
+    Portable,
+}
+
+impl SimdPath {
+    /// The path `GEOM_GJK_SIMD` names (`native`, `avx2`, `portable`; unset or anything
+    /// else: native): how to measure, on one machine, what other CPUs run.
+    pub fn from_env() -> Self {
+        match std::env::var("GEOM_GJK_SIMD").as_deref() {
+            Ok("avx2") => SimdPath::Avx2,
+            Ok("portable") => SimdPath::Portable,
+            _ => SimdPath::Native,
+        }
+    }
 }
 
 impl std::fmt::Debug for BatchChecker {
@@ -445,7 +475,14 @@ impl BatchChecker {
             counts: Arc::default(),
             #[cfg(target_arch = "x86_64")]
             v3: pulp::x86::V3::try_new(),
+            path: SimdPath::from_env(),
         })
+    }
+
+    /// This checker running `path` (by default [`SimdPath::from_env`]).
+    pub fn with_simd_path(mut self, path: SimdPath) -> Self {
+        self.path = path;
+        self
     }
 
     /// How many states it has bounded, and how many of them went to the exact check,

@@ -32,6 +32,7 @@ use tamp_core::planning::{
 use tamp_core::{FeasibilityPredictor, InverseKinematics, Kinematics, Pose};
 
 mod motion;
+mod prune;
 mod push;
 mod rules;
 mod sampling;
@@ -126,6 +127,9 @@ pub struct TaskPlannerConfig {
     /// without the prediction (and again after as many more), so that a wrong
     /// prediction costs time, never the plan. 0: never.
     pub prediction_retry: u64,
+    /// Whether a found plan is pruned ([`TaskPlanner::prune`]): moves and pushes of
+    /// obstacles that block no strip, where the plan stays valid without them.
+    pub prune: bool,
 }
 
 impl Default for TaskPlannerConfig {
@@ -147,6 +151,7 @@ impl Default for TaskPlannerConfig {
             push_finger_radius: 0.017,
             push_distance: [0.02, 0.06],
             prediction_retry: 8,
+            prune: true,
         }
     }
 }
@@ -182,6 +187,8 @@ pub struct TaskStats {
     /// Wipes motion-planned without the prediction after
     /// [`TaskPlannerConfig::prediction_retry`] prunes of their strip by it.
     pub prediction_retries: u64,
+    /// Steps the pruning took out of the plan found.
+    pub pruned_steps: usize,
     /// Time in motion planning (IK, free and constrained motions).
     pub motion_time: Duration,
     /// Motion planning per transition kind, in the order grasp, place, wipe, home.
@@ -692,11 +699,19 @@ impl<'a> TaskPlanner<'a> {
                     cur = node.parent;
                 }
                 steps.reverse();
-                return Ok(TaskPlan {
+                let plan = TaskPlan {
                     initial,
                     steps,
                     stats,
-                });
+                };
+                let (mut plan, pruned) = if self.config.prune {
+                    self.prune(plan, motion, rng)
+                } else {
+                    (plan, 0)
+                };
+                plan.stats.pruned_steps = pruned;
+                plan.stats.time = start.elapsed();
+                return Ok(plan);
             }
         }
     }

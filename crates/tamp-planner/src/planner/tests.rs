@@ -90,7 +90,7 @@ fn plans_end_with_every_obstacle_put_down() {
 }
 
 #[test]
-fn obstacles_off_the_strips_stay_where_they_are() {
+fn obstacles_off_the_strips_stay_where_they_are_or_are_pruned() {
     // two cubes block strips, four rest beside the region: only the two move
     let spec = double_spec(&[
         ("A1", [0.05, 0.05, 0.05], 0.0, 0.1),
@@ -100,25 +100,41 @@ fn obstacles_off_the_strips_stay_where_they_are() {
         ("F3", [0.05, 0.05, 0.05], -0.3, 0.3),
         ("F4", [0.05, 0.05, 0.05], -0.3, -0.3),
     ]);
-    let mut needless = 0;
-    let mut plans = 0;
-    for seed in 0..10 {
-        let p = plan(&spec, TaskPlannerConfig::default(), seed).expect("a plan");
-        plans += p.stats.motion_plans;
-        let moved: Vec<usize> = p
-            .steps
+    let moved = |p: &TaskPlan| -> Vec<usize> {
+        p.steps
             .iter()
             .filter_map(|s| match s.transition {
-                Transition::Grasp { obstacle, .. } => Some(obstacle),
+                Transition::Grasp { obstacle, .. } | Transition::Push { obstacle, .. } => {
+                    Some(obstacle)
+                }
                 _ => None,
             })
-            .collect();
-        assert!(moved.contains(&0) && moved.contains(&1), "{moved:?}");
-        needless += moved.iter().filter(|o| **o >= 2).count();
+            .collect()
+    };
+    // the search alone takes one of them now and then; the pruning takes those out
+    let (mut needless, mut unpruned, mut plans, mut pruned) = (0, 0, 0, 0);
+    for seed in 0..20 {
+        let raw = TaskPlannerConfig {
+            prune: false,
+            ..Default::default()
+        };
+        unpruned += moved(&plan(&spec, raw, seed).expect("a plan"))
+            .iter()
+            .filter(|o| **o >= 2)
+            .count();
+        let p = plan(&spec, TaskPlannerConfig::default(), seed).expect("a plan");
+        plans += p.stats.motion_plans;
+        pruned += p.stats.pruned_steps;
+        let m = moved(&p);
+        assert!(m.contains(&0) && m.contains(&1), "{m:?}");
+        needless += m.iter().filter(|o| **o >= 2).count();
     }
-    eprintln!("{needless} needless moves, {plans} motion plans in 10 jobs");
-    assert!(needless <= 4, "{needless} needless moves in 10 jobs");
-    assert!(plans <= 10 * 40, "{plans} motion plans in 10 jobs");
+    eprintln!(
+        "{unpruned} needless moves unpruned, {needless} left after pruning ({pruned} steps out), {plans} motion plans in 20 jobs"
+    );
+    assert_eq!(needless, 0, "{needless} needless moves in 20 jobs");
+    assert!(unpruned > 0 && pruned >= unpruned, "{unpruned} / {pruned}");
+    assert!(plans <= 20 * 40, "{plans} motion plans in 20 jobs");
 }
 
 #[test]
