@@ -81,10 +81,7 @@ impl Detections {
     /// Reads a detections file.
     pub fn from_file(path: impl AsRef<Path>) -> SceneResult<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
-            path: path.to_owned(),
-            message: e.to_string(),
-        })?;
+        let text = crate::scene::read_text(path)?;
         Self::from_json_str(&text).map_err(|e| match e {
             SceneError::Parse(m) => SceneError::Parse(format!("{}: {m}", path.display())),
             other => other,

@@ -393,14 +393,19 @@ fn positive(key: &str, v: &[f64]) -> SceneResult<()> {
     }
 }
 
+/// The text of the file at `path`, or the error naming it.
+pub(crate) fn read_text(path: &Path) -> SceneResult<String> {
+    std::fs::read_to_string(path).map_err(|e| SceneError::Io {
+        path: path.to_owned(),
+        message: e.to_string(),
+    })
+}
+
 impl Scene {
     /// Reads and validates a scene file.
     pub fn from_file(path: impl AsRef<Path>) -> SceneResult<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
-            path: path.to_owned(),
-            message: e.to_string(),
-        })?;
+        let text = read_text(path)?;
         let mut scene = Self::from_toml_str(&text)?;
         scene.source = Some(path.to_owned());
         Ok(scene)

@@ -5,6 +5,7 @@ pub mod acm;
 pub mod bed;
 pub mod census;
 pub mod exec;
+pub mod figures;
 pub mod geometry;
 pub mod job;
 pub mod mbm;

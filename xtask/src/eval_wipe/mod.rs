@@ -5,7 +5,6 @@
 //! obstacles are lifted off.
 
 pub mod args;
-mod plots;
 
 use anyhow::{Context, Result, bail};
 use args::{BedArgs, PlanArgs, RunArgs, trial_config};
@@ -15,8 +14,8 @@ use std::path::Path;
 use std::time::Instant;
 use testbed::bed::Testbed;
 use testbed::exec::{self, ExecResult};
-use testbed::record;
 use testbed::trial::{Phase, Summary, TrialReport, run_trial};
+use testbed::{figures, record};
 
 /// Options of `eval-wipe`.
 #[derive(clap::Args, Debug)]
@@ -186,7 +185,7 @@ pub(crate) fn write_run(
         .collect();
     if !all.is_empty() {
         let p = out_dir.join("fig7_force.svg");
-        plots::force(
+        figures::force(
             &p,
             &format!(
                 "Normal force of every strip ({} strips, {} trials; cf. paper Fig. 7)",
@@ -203,7 +202,7 @@ pub(crate) fn write_run(
         let k = trials.get(k).map_or(k, |t| t.trial);
         let p = out_dir.join(format!("trial{k}_force.svg"));
         let strips: Vec<_> = r.strips.iter().collect();
-        plots::force(
+        figures::force(
             &p,
             &format!("Trial {k}: normal force per strip"),
             &strips,
@@ -211,7 +210,7 @@ pub(crate) fn write_run(
         )?;
         written.push(p);
         let p = out_dir.join(format!("trial{k}_powder.svg"));
-        plots::powder(
+        figures::powder(
             &p,
             &format!("Trial {k}: powder before and after, obstacle moves (cf. paper Fig. 8)"),
             bed,

@@ -377,7 +377,12 @@ impl JobPlan {
                         }
                         let len = s[s.len() - 1];
                         let v = settings.wipe_speed_m_s;
-                        let times: Vec<f64> = s.iter().map(|x| cruise_time(*x, len, v)).collect();
+                        let mut times: Vec<f64> =
+                            s.iter().map(|x| cruise_time(*x, len, v)).collect();
+                        // a waypoint repeated gets its own instant: times increase
+                        for i in 1..times.len() {
+                            times[i] = times[i].max(times[i - 1] + 1e-6);
+                        }
                         (
                             Interpolation::ForceControlled,
                             nominal_knots(&seg.path, &times),

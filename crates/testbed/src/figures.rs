@@ -1,14 +1,14 @@
-//! The evaluation's figures as SVG: the normal force of every strip over time (paper
-//! Fig. 7) and, per trial, the powder map before and after with the obstacles' moves
-//! (paper Fig. 8).
+//! An executed job's figures as SVG: the normal force of every strip over time (paper
+//! Fig. 7) and the powder map before and after with the obstacles' moves (paper
+//! Fig. 8), as `cargo xtask eval-wipe` and `execute` write them.
 
+use crate::bed::Testbed;
+use crate::exec::{ExecResult, StripLog};
 use anyhow::{Result, anyhow};
 use nalgebra::{Point2, Vector2};
 use plotters::prelude::*;
 use std::path::Path;
 use tamp_core::Pose;
-use testbed::bed::Testbed;
-use testbed::exec::{ExecResult, StripLog};
 
 fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow!("plot: {e}")
