@@ -113,6 +113,9 @@ pub enum SceneError {
     },
 }
 
+/// The narrowest strip a scene may cut its region into (m).
+pub const MIN_STRIP_WIDTH: f64 = 0.005;
+
 /// `Result` with [`SceneError`].
 pub type SceneResult<T> = std::result::Result<T, SceneError>;
 
@@ -463,6 +466,16 @@ impl Scene {
         if r.strips == 0 {
             return Err(invalid("region.strips", "must be at least 1"));
         }
+        let width = r.size[0] / f64::from(r.strips);
+        if width < MIN_STRIP_WIDTH {
+            return Err(invalid(
+                "region.strips",
+                format!(
+                    "{} strips of {width:.2e} m: a strip must be at least {MIN_STRIP_WIDTH} m wide",
+                    r.strips
+                ),
+            ));
+        }
         for (k, c) in self.region_corners().iter().enumerate() {
             if !self.surface.contains_xy(c.x, c.y, -1e-9) {
                 return Err(invalid(
@@ -514,6 +527,16 @@ impl Scene {
                 }
                 positive(&format!("robot[{i}].wiper.pad_size"), &w.pad_size)?;
                 positive(&format!("robot[{i}].wiper.stiffness"), &[w.stiffness])?;
+                // the pad's width runs across the strip: a wider strip is never covered
+                if width > w.pad_size[0] + 1e-9 {
+                    return Err(invalid(
+                        "region.strips",
+                        format!(
+                            "strips {width:.3} m wide are wider than robot[{i}]'s pad ({:.3} m across): a wipe cannot cover them; use more strips",
+                            w.pad_size[0]
+                        ),
+                    ));
+                }
             }
             if let Some(g) = &rb.gripper
                 && g.touch_links.iter().any(String::is_empty)
@@ -787,6 +810,31 @@ mass = 0.2
                 other => panic!("{to}: {other:?}"),
             }
         }
+    }
+
+    #[test]
+    fn strips_wider_than_the_pad_or_absurdly_many_are_refused() {
+        let pad = "tool_link = \"wiper_pad\"\n";
+        let with_pad = TESTBED.replacen(
+            pad,
+            &format!("{pad}wiper = {{ pad_link = \"wiper_sponge\", pad_size = [0.14, 0.05], stiffness = 5000.0 }}\n"),
+            1,
+        );
+        Scene::from_toml_str(&with_pad).expect("3 strips of 10 cm under a 14 cm pad");
+        match Scene::from_toml_str(&with_pad.replace("strips = 3", "strips = 2")) {
+            Err(SceneError::Invalid { key, reason }) => {
+                assert_eq!(key, "region.strips");
+                assert!(
+                    reason.contains("wider than") && reason.contains("0.150"),
+                    "{reason}"
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(
+            err_key(&TESTBED.replace("strips = 3", "strips = 1000000")),
+            "region.strips"
+        );
     }
 
     #[test]
