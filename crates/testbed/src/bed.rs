@@ -111,6 +111,27 @@ fn tool_extent(
     Ok([0, 1].map(|k| if hi[k] > lo[k] { hi[k] - lo[k] } else { 0.0 }))
 }
 
+/// Tool poses of random configurations a reachability model is asked about when it is
+/// loaded.
+const SANITY_POSES: usize = 200;
+
+/// Whether `p` calls any of [`SANITY_POSES`] tool poses of random configurations (within
+/// the joint limits, seeded) feasible: a model that calls every pose the arm reaches
+/// infeasible would prune every transition, and the job would time out blaming a strip.
+fn predicts_some_reachable(model: &RobotModel, tool_link: usize, p: &ReachPredictor) -> bool {
+    use rand::SeedableRng;
+    use tamp_core::planning::StateSampler;
+    let sampler = BoxSampler::new(model.joint_limits().to_vec());
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(0);
+    let mut q = vec![0.0; model.dof()];
+    (0..SANITY_POSES).any(|_| {
+        sampler.sample(&mut rng, &mut q);
+        model
+            .link_pose(&q, tool_link)
+            .is_ok_and(|pose| p.predict(&pose).feasible)
+    })
+}
+
 /// The scene with both arms loaded.
 pub struct Testbed {
     /// The scene file's contents.
@@ -208,6 +229,15 @@ fn load_arm(scene: &Scene, assets: &Path, role: RobotRole, models_dir: &Path) ->
                     "{}: the model is for robot `{}`, not for the scene's `{}`",
                     model_file.display(),
                     p.model().robot,
+                    spec.name
+                );
+            }
+            if !predicts_some_reachable(&model, tool_link, &p) {
+                bail!(
+                    "{}: the model calls every one of {SANITY_POSES} tool poses the arm reaches \
+                     (random configurations) infeasible: it cannot be {}'s (retrain it: \
+                     `cargo xtask train-svm`)",
+                    model_file.display(),
                     spec.name
                 );
             }
