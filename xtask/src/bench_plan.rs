@@ -2,7 +2,8 @@
 //! count and each prediction setting, whole clear-and-wipe jobs are planned on seeded
 //! random scenes (the same scenes with and without prediction) and the planning time
 //! (the search; re-validation and timing excluded), success rate, motion plans tried,
-//! rule prunes and the plans' quality (obstacle moves, pushes, motion time) are
+//! rule prunes and the plans' quality (obstacle moves, pushes, execution time as
+//! planned) are
 //! reported. `--detections FILE` plans one job at known poses instead, with different
 //! planner seeds.
 
@@ -102,9 +103,10 @@ pub struct Row {
     pub moves: f64,
     /// Mean pushes per solved job.
     pub pushes: f64,
-    /// Mean motion time of the solved jobs' timed plans (s; `testbed::job`: free motions
-    /// at 0.3 of the limits, wipes at 0.1 m/s).
-    pub motion_s: f64,
+    /// Mean execution time of the solved jobs as planned (s; `testbed::job`: free
+    /// motions at 0.3 of the limits, wipes at 0.1 m/s, the executor's dwells and wipe
+    /// phases).
+    pub execution_s: f64,
     /// Mean prunes per job: swept box, object / tool, robot scope.
     pub prunes: [f64; 3],
 }
@@ -181,7 +183,7 @@ pub fn run(args: Args) -> Result<()> {
                 if prediction { "on" } else { "off" }
             ));
             let mut times = Vec::new();
-            let (mut moves, mut pushes, mut motion_s) = (0usize, 0usize, 0.0);
+            let (mut moves, mut pushes, mut execution_s) = (0usize, 0usize, 0.0);
             let mut plans = 0u64;
             let mut prunes = [0u64; 3];
             for t in 0..args.trials {
@@ -236,7 +238,7 @@ pub fn run(args: Args) -> Result<()> {
                             JobPlan::new(&bed, &spec, &plan, JobSettings::default(), 0.0, margins)?;
                         moves += job.totals.obstacle_moves;
                         pushes += job.totals.pushes;
-                        motion_s += job.totals.motion_s;
+                        execution_s += job.totals.execution_s;
                         (plan.stats, true)
                     }
                     Err(tamp_planner::TaskError::Timeout { stats, cause }) => {
@@ -319,7 +321,7 @@ pub fn run(args: Args) -> Result<()> {
                 motion_plans: plans as f64 / k,
                 moves: moves as f64 / solved,
                 pushes: pushes as f64 / solved,
-                motion_s: motion_s / solved,
+                execution_s: execution_s / solved,
                 prunes: prunes.map(|p| p as f64 / k),
             });
         }
@@ -365,7 +367,7 @@ fn print_table(rows: &[Row]) {
         "motions",
         "moves",
         "pushes",
-        "motion s",
+        "exec s",
         "prunes swept/obj/robot"
     );
     for r in rows {
@@ -386,7 +388,7 @@ fn print_table(rows: &[Row]) {
             r.motion_plans,
             r.moves,
             r.pushes,
-            r.motion_s,
+            r.execution_s,
             r.prunes[0],
             r.prunes[1],
             r.prunes[2],

@@ -74,7 +74,8 @@ pub fn run(args: Args) -> Result<()> {
                 t.pushes
             );
             outln!(
-                "motion time {:.1} s; joint path {:.2} rad (wiper) + {:.2} rad (gripper)",
+                "execution {:.1} s as planned ({:.1} s of motion); joint path {:.2} rad (wiper) + {:.2} rad (gripper)",
+                t.execution_s,
                 t.motion_s,
                 t.path_length_rad[0],
                 t.path_length_rad[1]

@@ -82,6 +82,12 @@ fn strips_are_wiped_at_the_asked_force_and_a_box_is_put_where_planned() {
         r.powder_after.coverage_pct()
     );
     assert_eq!(r.moves.len(), p.totals.obstacle_moves);
+    // the plan's execution time as planned is the simulation's, to within 2 %
+    let (nominal, sim) = (p.totals.execution_s, r.sim_s);
+    assert!(
+        (nominal - sim).abs() < 0.02 * sim,
+        "planned {nominal:.2} s, simulated {sim:.2} s"
+    );
     for m in &r.moves {
         let d = ((m.to[0] - m.planned[0]).powi(2) + (m.to[1] - m.planned[1]).powi(2)).sqrt();
         assert!(d < 0.01, "box put {d:.4} m from where the plan put it");

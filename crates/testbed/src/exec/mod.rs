@@ -62,13 +62,34 @@ const GUARD_RANGE: f64 = 0.03;
 const BOX_STIFFNESS: f64 = 20_000.0;
 /// Largest joint step of a warm-started IK solution between ticks (rad).
 const IK_JUMP: f64 = 0.05;
+/// The hand held still after it reaches a grasp, before it closes (s).
+const GRASP_DWELL: f64 = 0.3;
+/// The hand held still before it lets go of a box (after a place, and before and
+/// after a push) (s).
+const PLACE_DWELL: f64 = 0.2;
+/// Settling at the end of a job, before the score (s).
+const FINAL_DWELL: f64 = 0.2;
+/// After touch-down, the pad settles onto the pressed height in this time (s) while
+/// the force ramps.
+const SETTLE_TIME: f64 = 0.3;
+/// Held at the target force after the ramp, before the wipe (s).
+const RAMP_DWELL: f64 = 0.2;
+/// The release at a strip's end: the force withdrawn while the pad rises (s), its rise
+/// over the first `RELEASE_RISE`.
+const RELEASE_TIME: f64 = 0.6;
+const RELEASE_RISE: f64 = 0.45;
+/// Closing the last IK residual onto the plan's configuration after the lift (s).
+const CLOSE_TIME: f64 = 0.1;
 
+mod nominal;
 mod wipe;
 
 mod types;
 
 /// The dynamics a simulated arm runs on: the model with the plant's mass error.
 type PlantModel = MassScaled<RobotModel>;
+use nominal::SETTLE_AFTER_MOTION;
+pub use nominal::nominal_duration;
 pub use types::{
     Collision, ExecConfig, ExecResult, Faults, Move, POWDER_EVERY, Snapshot, StripLog, WIPE_BLEND,
     WIPE_SPEED, dirt_grid,
@@ -380,13 +401,13 @@ impl<'a> Executor<'a> {
                     for s in segs {
                         self.free(s)?;
                     }
-                    self.dwell(seg_arm(segs)?, 0.3)?;
+                    self.dwell(seg_arm(segs)?, GRASP_DWELL)?;
                     self.grasp(*obstacle)?;
                 }
                 Transition::Place { obstacle, .. } => {
                     let (first, rest) = segs.split_first().context("a place without motions")?;
                     let stopped = self.free_guarded(first, true)?;
-                    self.dwell(first.arm, 0.2)?;
+                    self.dwell(first.arm, PLACE_DWELL)?;
                     let planned = match step.after.obstacles.get(*obstacle) {
                         Some(tamp_planner::ObstacleState::Resting { pose }) => xy_yaw(pose),
                         _ => bail!("the plan's place of obstacle {obstacle} leaves it held"),
@@ -450,10 +471,10 @@ impl<'a> Executor<'a> {
                     for s in segs {
                         match s.segment {
                             SegmentKind::Transfer { .. } => {
-                                self.dwell(s.arm, 0.2)?;
+                                self.dwell(s.arm, PLACE_DWELL)?;
                                 self.grasp(*obstacle)?;
                                 self.free(s)?;
-                                self.dwell(s.arm, 0.2)?;
+                                self.dwell(s.arm, PLACE_DWELL)?;
                                 let planned = match step.after.obstacles.get(*obstacle) {
                                     Some(tamp_planner::ObstacleState::Resting { pose }) => {
                                         xy_yaw(pose)
@@ -471,7 +492,7 @@ impl<'a> Executor<'a> {
             }
         }
         // settle, then lift the obstacles off and score
-        self.dwell(ArmId::Wiper, 0.2)?;
+        self.dwell(ArmId::Wiper, FINAL_DWELL)?;
         self.snapshot(true);
         self.map.clear_blocked();
         self.out.powder_after = self.map.clone();
@@ -788,7 +809,8 @@ impl<'a> Executor<'a> {
             Some(k) => model.link_pose(&k.q, tool)?.translation.vector,
             None => Vector3::zeros(),
         };
-        for k in 1..=n + 100 {
+        let settle = (SETTLE_AFTER_MOTION / DT).round() as usize;
+        for k in 1..=n + settle {
             let t = (k as f64 * DT).min(duration);
             // at rest at the end
             sample_knots(&seg.knots, t, &mut q, &mut qd, &mut qdd);

@@ -147,7 +147,7 @@ impl Executor<'_> {
         let z_press = z_touch - delta;
         // ---- settle onto the pressed height while the force ramps up
         let from = model.link_pose(&q_ref, tool)?;
-        let n_settle = (0.3 / DT) as usize;
+        let n_settle = (SETTLE_TIME / DT) as usize;
         for k in 1..=n_settle {
             let s = min_jerk(k as f64 / n_settle as f64);
             let z = from.translation.vector.dot(&normal) * (1.0 - s) + z_press * s;
@@ -162,7 +162,7 @@ impl Executor<'_> {
             step(self, &q_ref, Some(task), &mut log)?;
         }
         let q_ref_dwell = q_ref.clone();
-        for _ in 0..(0.2 / DT) as usize {
+        for _ in 0..(RAMP_DWELL / DT) as usize {
             step(self, &q_ref_dwell, Some(task), &mut log)?;
         }
         log.t_ramp_end = self.t;
@@ -224,9 +224,9 @@ impl Executor<'_> {
         // ---- release: force withdrawn while the pad rises to the bare surface
         self.begin_segment(arm, &format!("{:?}", retreat.segment), None)?;
         let end = model.link_pose(&q_ref, tool)?;
-        let n_rel = (0.6 / DT) as usize;
+        let n_rel = (RELEASE_TIME / DT) as usize;
         for k in 1..=n_rel {
-            let s = min_jerk(k as f64 / (0.45 / DT));
+            let s = min_jerk(k as f64 / (RELEASE_RISE / DT));
             let target = at_height(&end, z_press + (delta + RELEASE_CLEARANCE) * s);
             q_ref = self.wiper_ik(&target, &q_ref)?;
             step(self, &q_ref, None, &mut log)?;
@@ -247,7 +247,7 @@ impl Executor<'_> {
             step(self, &q_ref, None, &mut log)?;
         }
         // close the last IK residual onto the plan's configuration
-        let n_close = (0.1 / DT) as usize;
+        let n_close = (CLOSE_TIME / DT) as usize;
         let q_end = q_ref.clone();
         for k in 1..=n_close {
             let s = min_jerk(k as f64 / n_close as f64);

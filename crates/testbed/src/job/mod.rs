@@ -5,7 +5,8 @@
 //! A [`JobPlan`] holds what the plan was made for (both arms with their joint names and
 //! start configurations, the strips, the obstacles as the planner was told them), the
 //! execution settings (force, wipe speed, speed scale), every step (the task planner's
-//! [`Transition`], its timed motions and the task state after it) and the job's totals.
+//! [`Transition`], its timed motions and the task state after it) and the job's totals
+//! (planning time, the execution time as planned, path lengths, moves).
 //!
 //! Each [`Motion`] is a list of knots (time from the motion's start, positions,
 //! velocities, accelerations) with its interpolation named:
@@ -210,9 +211,11 @@ impl Default for JobSettings {
 pub struct Totals {
     /// Planning wall time (s).
     pub planning_s: f64,
-    /// Sum of the motions' durations (s); the executor adds dwells, the sensor tare and
-    /// the force ramps, and times the wipes by the contact.
+    /// Sum of the motions' durations (s), the wipes' at their nominal times.
     pub motion_s: f64,
+    /// The job's execution time when everything goes as planned (s): the motions, the
+    /// dwells and the wipe skill's phases ([`crate::exec::nominal_duration`]).
+    pub execution_s: f64,
     /// Joint-space path length per arm, wiper first (rad).
     pub path_length_rad: [f64; 2],
     /// Obstacles put somewhere else (places).
@@ -448,13 +451,19 @@ impl JobPlan {
             steps,
             totals: Totals::default(),
         };
-        job.totals = job.totals_now(planning_s, plan.stats.motion_plans, margins.into());
+        job.totals = job.totals(bed, planning_s, plan.stats.motion_plans, margins.into())?;
         Ok(job)
     }
 
-    /// The totals of the steps as they are (planning time, motion plans and margins as
+    /// The totals of the steps on `bed` (planning time, motion plans and margins as
     /// given).
-    pub fn totals_now(&self, planning_s: f64, motion_plans: u64, margins: [f64; 3]) -> Totals {
+    fn totals(
+        &self,
+        bed: &Testbed,
+        planning_s: f64,
+        motion_plans: u64,
+        margins: [f64; 3],
+    ) -> Result<Totals> {
         let mut length = [0.0; 2];
         let mut motion_s = 0.0;
         for m in self.motions() {
@@ -463,16 +472,17 @@ impl JobPlan {
         }
         let count =
             |f: fn(&Transition) -> bool| self.steps.iter().filter(|s| f(&s.transition)).count();
-        Totals {
+        Ok(Totals {
             planning_s,
             motion_s,
+            execution_s: crate::exec::nominal_duration(bed, self)?,
             path_length_rad: length,
             obstacle_moves: count(|t| matches!(t, Transition::Place { .. })),
             pushes: count(|t| matches!(t, Transition::Push { .. })),
             steps: self.steps.len(),
             motion_plans,
             plan_margins_m: margins,
-        }
+        })
     }
 
     /// Every motion, in order.
