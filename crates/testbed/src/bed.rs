@@ -401,6 +401,8 @@ impl Testbed {
             tool_link: a.tool_link,
             base: a.base,
             config: StripConfig::default(),
+            pad: self.wiper_tool().pad_size,
+            width: self.scene.strips().first().map_or(0.0, |s| s.width),
         }
     }
 }

@@ -556,6 +556,36 @@ pub struct StripAdapter {
     pub(crate) tool_link: usize,
     pub(crate) base: Pose,
     pub(crate) config: StripConfig,
+    /// The pad's contact face (m): along the tool's x (across the strip) and y.
+    pub(crate) pad: [f64; 2],
+    /// The strips' width (m): the pad must span it at every waypoint.
+    pub(crate) width: f64,
+}
+
+impl StripAdapter {
+    /// The first waypoint of `path` where the pad, turned about the tool axis as the
+    /// path has it there, spans less than the strip's width across the line along
+    /// `dir` (base frame): the constraint leaves that turn free, and a pad turned too
+    /// far leaves the strip's edges unwiped.
+    fn short_of_width(&self, path: &[Vec<f64>], dir: &Vector3<f64>) -> Option<usize> {
+        use tamp_core::Kinematics as _;
+        let along = dir.normalize();
+        path.iter()
+            .position(|q| match self.model.link_pose(q, self.tool_link) {
+                Ok(p) => {
+                    let (x, y, z) = (
+                        p.rotation * Vector3::x(),
+                        p.rotation * Vector3::y(),
+                        p.rotation * Vector3::z(),
+                    );
+                    let across = z.cross(&along).normalize();
+                    let span =
+                        self.pad[0] * x.dot(&across).abs() + self.pad[1] * y.dot(&across).abs();
+                    span < self.width - 1e-6
+                }
+                Err(_) => true,
+            })
+    }
 }
 
 impl StripPlanner for StripAdapter {
@@ -586,16 +616,84 @@ impl StripPlanner for StripAdapter {
         .map_err(bad)?;
         let mut planner =
             ToolLinePlanner::new(Arc::new(constraint), self.config.clone()).map_err(bad)?;
-        planner
+        let path = planner
             .plan(q_start, &e.translation.vector, validator, termination, rng)
             .map(|p| p.path)
-            .map_err(bad)
+            .map_err(bad)?;
+        match self.short_of_width(&path, &dir) {
+            None => Ok(path),
+            Some(k) => Err(PlanError::BadProblem(format!(
+                "the pad turns at waypoint {k} of the strip and no longer spans its {:.3} m",
+                self.width
+            ))),
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_strip_path_whose_pad_does_not_span_the_strip_is_refused() {
+        use tamp_core::{InverseKinematics, Kinematics};
+        let root = crate::repo_root();
+        let bed = Testbed::load(
+            &root.join("assets/scenes/testbed.toml"),
+            &root.join("assets/models"),
+        )
+        .expect("the bundled test bed");
+        let spec = TaskSpec::from_scene(&bed.scene, Vec::new()).expect("spec");
+        let geometry = bed.geometry(&spec).expect("geometry");
+        let validator = geometry.motion_validator(&TaskState::initial(&spec), ArmId::Wiper);
+        let strip = &spec.strips[1];
+        let (start, end) = (
+            strip.tool_pose(&strip.start, false),
+            strip.tool_pose(&strip.end, false),
+        );
+        let w = bed.arm(ArmId::Wiper);
+        let mut rng = <rand_pcg::Pcg64Mcg as tamp_core::rand::SeedableRng>::seed_from_u64(1);
+        let q0 =
+            w.ik.solve(
+                &(w.base.inverse() * start),
+                Some(&spec.arms[0].home),
+                &mut rng,
+            )
+            .expect("the strip's start is reachable")
+            .q;
+        let term = Termination::timeout(std::time::Duration::from_secs(2));
+        let adapter = bed.strip_planner();
+        let path = adapter
+            .plan_strip(&q0, &start, &end, &*validator, &term, &mut rng)
+            .expect("the 10 cm strip under the 14 cm pad");
+        let dir = w.base.inverse().rotation * strip.direction();
+        assert_eq!(adapter.short_of_width(&path, &dir), None);
+        // the pad turned a quarter about the tool axis (the last joint): 5 cm across
+        let turned: Vec<Vec<f64>> = path
+            .iter()
+            .map(|q| {
+                let mut q = q.clone();
+                q[5] += std::f64::consts::FRAC_PI_2;
+                q
+            })
+            .collect();
+        let z =
+            |q: &[f64]| w.model.link_pose(q, w.tool_link).expect("pose").rotation * Vector3::z();
+        assert!(
+            (z(&turned[0]) - z(&path[0])).norm() < 1e-9,
+            "the last joint turns about the tool axis"
+        );
+        assert_eq!(adapter.short_of_width(&turned, &dir), Some(0));
+        // a strip wider than the pad: no path spans it
+        let wide = StripAdapter {
+            width: 0.15,
+            ..bed.strip_planner()
+        };
+        let e = wide
+            .plan_strip(&q0, &start, &end, &*validator, &term, &mut rng)
+            .expect_err("wider than the pad");
+        assert!(e.to_string().contains("no longer spans"), "{e}");
+    }
 
     #[test]
     fn inflation_grows_boxes_in_the_plane_and_upward_only() {
