@@ -34,9 +34,7 @@ pub fn run(mut args: Args) -> Result<()> {
     let job = JobPlan::from_file(&args.plan)?;
     let cfg = trial_config(&bed, None, Some(&args.run));
     let planned = PlannedTrial::from_job(&bed, &cfg, job, args.bed.seed, 0)?;
-    let Ok(job) = &planned.plan else {
-        unreachable!("a planned trial made from a plan has it")
-    };
+    let job = planned.plan.as_ref().map_err(|e| anyhow::anyhow!("{e}"))?;
     job.check(&bed, &planned.truth)
         .with_context(|| format!("plan file {} refused", args.plan.display()))?;
     let out_dir = args.run.out_dir("execute");

@@ -98,17 +98,58 @@ fn corners(pose: &Pose, size: &nalgebra::Vector3<f64>) -> Vec<(f64, f64)> {
     .collect()
 }
 
+/// The colour of a cell with `d` of its powder left (0 clean, 1 as spread).
+fn dirt_colour(d: f64) -> RGBColor {
+    let shade = |a: f64, b: f64| (a + (b - a) * d.clamp(0.0, 1.0)) as u8;
+    RGBColor(shade(255.0, 200.0), shade(255.0, 40.0), shade(255.0, 160.0))
+}
+
 /// Fig. 8: the powder left on the region before and after one trial, the obstacles
-/// where they started (left) and ended (right), each move drawn as an arrow.
+/// where they started (left) and ended (right), each move drawn as an arrow; a colour
+/// bar and a legend under the title; metres on both axes drawn to the same scale.
 pub fn powder(path: &Path, title: &str, bed: &Testbed, r: &ExecResult) -> Result<()> {
-    let root = SVGBackend::new(path, (1100, 760)).into_drawing_area();
+    let root = SVGBackend::new(path, (1100, 800)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let (top, rest) = root.split_vertically(40);
-    top.titled(title, ("sans-serif", 20)).map_err(err)?;
+    let (top, rest) = root.split_vertically(80);
+    let (title_area, legend) = top.split_vertically(40);
+    title_area.titled(title, ("sans-serif", 20)).map_err(err)?;
+    // colour bar: the share of its powder a cell has left
+    let (x0, bar_w, y0, bar_h, n) = (330, 300, 8, 16, 30);
+    for k in 0..n {
+        let d = k as f64 / (n - 1) as f64;
+        let x = x0 + bar_w * k / n;
+        legend
+            .draw(&Rectangle::new(
+                [(x, y0), (x + bar_w / n + 1, y0 + bar_h)],
+                dirt_colour(d).filled(),
+            ))
+            .map_err(err)?;
+    }
+    legend
+        .draw(&Rectangle::new([(x0, y0), (x0 + bar_w, y0 + bar_h)], BLACK))
+        .map_err(err)?;
+    let font = ("sans-serif", 14).into_font();
+    for (x, t) in [
+        (x0 - 150, "powder left: clean 0"),
+        (x0 + bar_w + 8, "1 as spread"),
+        (x0 + bar_w + 120, "black: obstacles, blue: their moves"),
+    ] {
+        legend
+            .draw(&Text::new(t, (x, y0 + 2), font.clone()))
+            .map_err(err)?;
+    }
     let panels = rest.split_evenly((1, 2));
     let s = &bed.scene;
     let (cx, cy) = (s.surface.center[0], s.surface.center[1]);
-    let (hx, hy) = (s.surface.size[0] / 2.0, s.surface.size[1] / 2.0);
+    // the plot area of a panel (less its margins, label areas and caption), and the
+    // surface in it at one scale for both axes
+    let (pw, ph) = panels[0].dim_in_pixel();
+    let (w, h) = (
+        (f64::from(pw) - 20.0 - 45.0).max(1.0),
+        (f64::from(ph) - 20.0 - 30.0 - 25.0).max(1.0),
+    );
+    let scale = (s.surface.size[0] / w).max(s.surface.size[1] / h);
+    let (hx, hy) = (scale * w / 2.0, scale * h / 2.0);
     let (ax, ay) = s.region_axes();
     let (ax, ay) = (Vector2::new(ax.x, ax.y), Vector2::new(ay.x, ay.y));
     for (k, panel) in panels.iter().enumerate() {
@@ -161,10 +202,10 @@ pub fn powder(path: &Path, title: &str, bed: &Testbed, r: &ExecResult) -> Result
                 let p: Point2<f64> = map.cell_centre(i, j);
                 let lo = p - ax * (c / 2.0) - ay * (c / 2.0);
                 let hi = lo + ax * (c * step as f64) + ay * (c * step as f64);
-                // white = clean, magenta = powder
-                let shade = |a: f64, b: f64| (a + (b - a) * d.clamp(0.0, 1.0)) as u8;
-                let color = RGBColor(shade(255.0, 200.0), shade(255.0, 40.0), shade(255.0, 160.0));
-                cells.push(Rectangle::new([(lo.x, lo.y), (hi.x, hi.y)], color.filled()));
+                cells.push(Rectangle::new(
+                    [(lo.x, lo.y), (hi.x, hi.y)],
+                    dirt_colour(d).filled(),
+                ));
             }
         }
         chart.draw_series(cells).map_err(err)?;
