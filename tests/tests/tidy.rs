@@ -198,19 +198,13 @@ fn no_source_file_is_over_1000_lines() {
 fn xtask_is_the_command_line_only() {
     let mut files = Vec::new();
     rust_files(&repo_root().join("xtask"), &mut files);
-    // the commands' own tests (a `#[cfg(test)]` module at the end of a file) are not
-    // logic; everything above them is
     let lines: usize = files
         .iter()
-        .map(|f| {
-            std::fs::read_to_string(f).map_or(0, |t| {
-                t.lines().take_while(|l| l.trim() != "#[cfg(test)]").count()
-            })
-        })
+        .map(|f| std::fs::read_to_string(f).map_or(0, |t| t.lines().count()))
         .sum();
     assert!(
-        lines < 2800,
-        "xtask has {lines} lines outside its tests: logic belongs in the library crates"
+        lines < 3000,
+        "xtask has {lines} lines: logic belongs in the library crates"
     );
 }
 

@@ -11,14 +11,14 @@ use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use kin_urdf::{IkConfig, IkSolver, RobotModel};
 use motion_rrt::timing::{cruise, min_jerk};
-use nalgebra::{Matrix3, Point2, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Point2, Point3, Rotation3, UnitQuaternion, Vector3};
 use nric_control::{ForceGains, Mode, NricConfig, NricController};
-use rand::SeedableRng;
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
-use tamp_core::{Controller, ForceTask, InverseKinematics, Kinematics, Plant, Pose, Reference};
+use tamp_core::{Controller, ForceTask, Kinematics, Plant, Reference};
 use tamp_planner::scene::{RobotRole, Scene};
+use testbed::strip_reference::{ReferenceBuilder, WipePhase};
 use wipe_sim::{
     ArmPlant, ArmRig, FtSensor, JointFriction, MassScaled, PadContact, PlantConfig, PowderMap,
     Preston, Surface,
@@ -79,149 +79,13 @@ pub struct Args {
     plot: Option<PathBuf>,
 }
 
-const DT: f64 = 1e-3;
+use testbed::exec::DT;
 /// The largest normal force asked (N): the sponge's travel and the arm's torques end
 /// well before it, and the simulated time stays bounded.
 const MAX_FORCE_N: f64 = 50.0;
 /// The slowest and fastest wipes (m/s): a 0.5 m strip in at most 500 s, at least 0.5 s.
 const MIN_SPEED: f64 = 1e-3;
 const MAX_SPEED: f64 = 1.0;
-
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-enum Phase {
-    Move,
-    Descend,
-    Dwell,
-    Wipe,
-    Release,
-    Lift,
-    Home,
-}
-
-impl Phase {
-    fn name(self) -> &'static str {
-        match self {
-            Phase::Move => "move",
-            Phase::Descend => "descend",
-            Phase::Dwell => "dwell",
-            Phase::Wipe => "wipe",
-            Phase::Release => "release",
-            Phase::Lift => "lift",
-            Phase::Home => "home",
-        }
-    }
-    fn presses(self) -> bool {
-        matches!(self, Phase::Descend | Phase::Dwell | Phase::Wipe)
-    }
-}
-
-/// The reference, sampled at the control rate.
-struct Plan {
-    q: Vec<Vec<f64>>,
-    qd: Vec<Vec<f64>>,
-    qdd: Vec<Vec<f64>>,
-    phase: Vec<Phase>,
-    /// Desired pad position (robot frame) where the phase is Cartesian.
-    pad: Vec<Option<Point3<f64>>>,
-}
-
-struct Planner<'a> {
-    ik: &'a IkSolver<RobotModel>,
-    rotation: UnitQuaternion<f64>,
-    rng: rand_pcg::Pcg64,
-    plan: Plan,
-    last: Vec<f64>,
-}
-
-impl Planner<'_> {
-    fn solve(&mut self, p: &Point3<f64>) -> Result<Vec<f64>> {
-        let target = Pose::from_parts(Translation3::from(p.coords), self.rotation);
-        let sol = self
-            .ik
-            .solve(&target, Some(&self.last), &mut self.rng)
-            .map_err(|e| anyhow::anyhow!("IK failed at pad position {p}: {e}"))?;
-        // a warm-started solution must stay on the same branch
-        let jump = sol
-            .q
-            .iter()
-            .zip(&self.last)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        if jump > 0.2 && !self.plan.q.is_empty() {
-            bail!(
-                "IK jumped by {jump:.3} rad at pad position {p}: the path leaves the reachable branch"
-            );
-        }
-        Ok(sol.q)
-    }
-    fn push(&mut self, q: Vec<f64>, phase: Phase, pad: Option<Point3<f64>>) {
-        self.last.clone_from(&q);
-        self.plan.q.push(q);
-        self.plan.phase.push(phase);
-        self.plan.pad.push(pad);
-    }
-    fn joint_move(&mut self, goal: &[f64], phase: Phase) {
-        let start = self.last.clone();
-        let dmax = start
-            .iter()
-            .zip(goal)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        // min-jerk peaks at 1.875 x the mean speed: keep it under 0.6 rad/s
-        let t = (1.875 * dmax / 0.6).max(1.0);
-        let n = (t / DT).ceil() as usize;
-        for k in 1..=n {
-            let s = min_jerk(k as f64 / n as f64);
-            let q = start
-                .iter()
-                .zip(goal)
-                .map(|(a, b)| a + (b - a) * s)
-                .collect();
-            self.push(q, phase, None);
-        }
-    }
-    fn cartesian(
-        &mut self,
-        from: Point3<f64>,
-        to: Point3<f64>,
-        n: usize,
-        profile: impl Fn(usize) -> f64,
-        phase: Phase,
-    ) -> Result<()> {
-        for k in 1..=n {
-            let s = profile(k);
-            let p = from + (to - from) * s;
-            let q = self.solve(&p)?;
-            self.push(q, phase, Some(p));
-        }
-        Ok(())
-    }
-    fn dwell(&mut self, t: f64, phase: Phase, pad: Option<Point3<f64>>) {
-        let q = self.last.clone();
-        for _ in 0..(t / DT).round() as usize {
-            self.push(q.clone(), phase, pad);
-        }
-    }
-    /// Velocities and accelerations by central differences (one-sided at the ends).
-    fn finish(mut self) -> Plan {
-        let p = &mut self.plan;
-        let n = p.q.len();
-        let dof = p.q[0].len();
-        let diff = |x: &[Vec<f64>], k: usize| -> Vec<f64> {
-            let (a, b, h) = if k == 0 {
-                (0, 1.min(n - 1), DT)
-            } else if k + 1 >= n {
-                (k - 1, k, DT)
-            } else {
-                (k - 1, k + 1, 2.0 * DT)
-            };
-            (0..dof).map(|i| (x[b][i] - x[a][i]) / h).collect()
-        };
-        p.qd = (0..n).map(|k| diff(&p.q, k)).collect();
-        p.qdd = (0..n).map(|k| diff(&p.qd, k)).collect();
-        self.plan
-    }
-}
 
 /// Runs `wipe-strip`.
 pub fn run(args: Args) -> Result<()> {
@@ -304,24 +168,12 @@ pub fn run(args: Args) -> Result<()> {
     } else {
         loaded.home.clone()
     };
-    let mut planner = Planner {
-        ik: &ik,
-        rotation,
-        rng: rand_pcg::Pcg64::seed_from_u64(args.seed),
-        plan: Plan {
-            q: vec![],
-            qd: vec![],
-            qdd: vec![],
-            phase: vec![],
-            pad: vec![],
-        },
-        last: home.clone(),
-    };
+    let mut planner = ReferenceBuilder::new(&ik, rotation, args.seed, home.clone());
     let above = Point3::new(start.x, start.y, z_up);
     let q_above = planner.solve(&above)?;
-    planner.push(home.clone(), Phase::Move, None);
-    planner.joint_move(&q_above, Phase::Move);
-    planner.dwell(0.3, Phase::Move, Some(above));
+    planner.push(home.clone(), WipePhase::Move, None);
+    planner.joint_move(&q_above, WipePhase::Move);
+    planner.dwell(0.3, WipePhase::Move, Some(above));
     let down = Point3::new(start.x, start.y, z_c);
     let n_down = (1.5 / DT) as usize;
     planner.cartesian(
@@ -329,9 +181,9 @@ pub fn run(args: Args) -> Result<()> {
         down,
         n_down,
         |k| min_jerk(k as f64 / n_down as f64),
-        Phase::Descend,
+        WipePhase::Descend,
     )?;
-    planner.dwell(0.6, Phase::Dwell, Some(down));
+    planner.dwell(0.6, WipePhase::Dwell, Some(down));
     let len = (end - start).norm();
     let ta = 0.25;
     let n_wipe = ((len / args.speed + ta) / DT).ceil() as usize;
@@ -341,9 +193,9 @@ pub fn run(args: Args) -> Result<()> {
         finish,
         n_wipe,
         |k| cruise(k as f64 * DT, len, args.speed, ta) / len,
-        Phase::Wipe,
+        WipePhase::Wipe,
     )?;
-    let t_liftoff = planner.plan.q.len() as f64 * DT;
+    let t_liftoff = planner.len() as f64 * DT;
     // release: the force task is withdrawn (the reference ramps to zero in 0.47 s, then
     // the hierarchy blends out in 0.05 s) while the joint path rises to the bare
     // surface, where the force is zero: the joint task then takes the normal back smoothly
@@ -354,7 +206,7 @@ pub fn run(args: Args) -> Result<()> {
         released,
         n_rel,
         |k| min_jerk(k as f64 / (0.45 / DT)),
-        Phase::Release,
+        WipePhase::Release,
     )?;
     let lifted = Point3::new(end.x, end.y, z_up);
     let n_lift = (1.0 / DT) as usize;
@@ -363,10 +215,10 @@ pub fn run(args: Args) -> Result<()> {
         lifted,
         n_lift,
         |k| min_jerk(k as f64 / n_lift as f64),
-        Phase::Lift,
+        WipePhase::Lift,
     )?;
-    planner.joint_move(&home, Phase::Home);
-    planner.dwell(0.5, Phase::Home, None);
+    planner.joint_move(&home, WipePhase::Home);
+    planner.dwell(0.5, WipePhase::Home, None);
     let plan = planner.finish();
     let plan_s = t_plan.elapsed().as_secs_f64();
 
@@ -410,7 +262,7 @@ pub fn run(args: Args) -> Result<()> {
     let q_wipe0 = plan
         .phase
         .iter()
-        .position(|p| *p == Phase::Wipe)
+        .position(|p| *p == WipePhase::Wipe)
         .map_or(q0.clone(), |k| plan.q[k].clone());
     let mut ccfg = NricConfig::for_model(&model, &q_wipe0, pad_link)?;
     ccfg.force = ForceGains::triple_pole(30.0, k_design);

@@ -13,7 +13,7 @@ use tamp_core::Kinematics;
 use tamp_planner::task_double::{
     DoubleStripPlanner, DoubleWorld, FreeFlyer, StraightLinePlanner, double_spec,
 };
-use tamp_planner::{ArmId, ArmModels, SegmentKind, TaskPlanner, TaskPlannerConfig, Transition};
+use tamp_planner::{ArmId, ArmModels, TaskPlanner, TaskPlannerConfig, Transition};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seed: u64 = std::env::args().nth(1).map_or(Ok(1), |s| s.parse())?;
@@ -68,16 +68,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .segments
             .iter()
             .map(|s| {
-                let kind = match s.kind {
-                    SegmentKind::Transit => "transit",
-                    SegmentKind::Transfer { .. } => "transfer",
-                    SegmentKind::Reach { .. } => "reach",
-                    SegmentKind::Release { .. } => "release",
-                    SegmentKind::Approach { .. } => "approach",
-                    SegmentKind::Wipe { .. } => "wipe",
-                    SegmentKind::Retreat { .. } => "retreat",
-                };
-                format!("{} {kind} {} waypoints", s.arm.name(), s.path.len())
+                format!(
+                    "{} {} {} waypoints",
+                    s.arm.name(),
+                    s.kind.name(),
+                    s.path.len()
+                )
             })
             .collect();
         println!("step {i:2}: {what:14} [{}]", segs.join(", "));

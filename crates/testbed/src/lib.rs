@@ -11,6 +11,7 @@ pub mod job;
 pub mod mbm;
 pub mod reach;
 pub mod record;
+pub mod strip_reference;
 pub mod trial;
 pub mod world;
 

@@ -248,6 +248,22 @@ pub enum SegmentKind {
     },
 }
 
+impl SegmentKind {
+    /// Its name as the plan file writes it: "transit", "transfer", "reach", "release",
+    /// "approach", "wipe" or "retreat".
+    pub fn name(&self) -> &'static str {
+        match self {
+            SegmentKind::Transit => "transit",
+            SegmentKind::Transfer { .. } => "transfer",
+            SegmentKind::Reach { .. } => "reach",
+            SegmentKind::Release { .. } => "release",
+            SegmentKind::Approach { .. } => "approach",
+            SegmentKind::Wipe { .. } => "wipe",
+            SegmentKind::Retreat { .. } => "retreat",
+        }
+    }
+}
+
 /// One motion of one arm.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Segment {

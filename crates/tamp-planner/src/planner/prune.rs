@@ -154,7 +154,6 @@ impl TaskPlanner<'_> {
                 continue;
             }
             let mut s = s.clone();
-            let prev = out.steps.last().map_or(&plan.initial, |p| &p.state).clone();
             if reconnect {
                 s.state.arms[g].clone_from(&q);
             }
@@ -164,7 +163,8 @@ impl TaskPlanner<'_> {
                 let seg = s.segments.first_mut()?;
                 if seg.path.first().is_some_and(|a| dist(a, &q) > 1e-9) {
                     let end = seg.path.last()?.clone();
-                    seg.path = plan_free(self, &prev, &q, end, motion, rng)?;
+                    let prev = out.steps.last().map_or(&plan.initial, |p| &p.state);
+                    seg.path = plan_free(self, prev, &q, end, motion, rng)?;
                 }
                 // the rest of the step is as planned, and so are the later ones
                 s.state = plan.steps[k].state.clone();

@@ -101,13 +101,8 @@ fn wipe_approach(bed: &Testbed, force: f64, m: &Motion) -> Result<f64> {
 
 /// The wipe along the strip at the wipe speed.
 fn wipe_pass(bed: &Testbed, job: &JobPlan, m: &Motion) -> Result<f64> {
-    let w = bed.arm(ArmId::Wiper);
-    let mut len = 0.0;
-    for k in m.knots.windows(2) {
-        let a = w.model.link_pose(&k[0].q, w.tool_link)?.translation.vector;
-        let b = w.model.link_pose(&k[1].q, w.tool_link)?.translation.vector;
-        len += (b - a).norm();
-    }
+    let s = crate::job::tool_arc_lengths(bed, ArmId::Wiper, &m.path())?;
+    let len = s.last().copied().unwrap_or(0.0);
     Ok(len / job.settings.wipe_speed_m_s + WIPE_BLEND)
 }
 

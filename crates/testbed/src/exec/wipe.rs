@@ -169,15 +169,7 @@ impl Executor<'_> {
         // ---- the wipe: the planned path's tool poses at the pressed height
         self.begin_segment(arm, &format!("{:?}", wipe.segment), None)?;
         let path = wipe.path();
-        let poses: Vec<Pose> = path
-            .iter()
-            .map(|q| model.link_pose(q, tool))
-            .collect::<tamp_core::Result<_>>()?;
-        let mut s_at = vec![0.0];
-        for p in poses.windows(2) {
-            let d = (p[1].translation.vector - p[0].translation.vector).norm();
-            s_at.push(s_at[s_at.len() - 1] + d);
-        }
+        let s_at = crate::job::tool_arc_lengths(self.bed, arm, &path)?;
         let len = s_at.last().copied().unwrap_or(0.0);
         let (ta, speed) = (WIPE_BLEND, self.settings.wipe_speed_m_s);
         let n_wipe = ((len / speed + ta) / DT).ceil() as usize;

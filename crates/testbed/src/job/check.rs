@@ -58,19 +58,6 @@ impl PlanFileError {
     }
 }
 
-fn segment_name(s: &SegmentKind) -> String {
-    match s {
-        SegmentKind::Transit => "transit",
-        SegmentKind::Transfer { .. } => "transfer",
-        SegmentKind::Reach { .. } => "reach",
-        SegmentKind::Release { .. } => "release",
-        SegmentKind::Approach { .. } => "approach",
-        SegmentKind::Wipe { .. } => "wipe",
-        SegmentKind::Retreat { .. } => "retreat",
-    }
-    .to_owned()
-}
-
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
     a.iter()
         .zip(b)
@@ -91,8 +78,7 @@ impl JobPlan {
         // every motion against the scene, the obstacles where they truly are
         let spec = TaskSpec::from_scene(&bed.scene, truth.to_vec())
             .map_err(|e| PlanFileError::plan(e.to_string()))?;
-        let plan = self.task_plan();
-        let mut plan = plan;
+        let mut plan = self.task_plan();
         for (st, o) in plan.initial.obstacles.iter_mut().zip(truth) {
             *st = ObstacleState::Resting { pose: o.initial };
         }
@@ -103,7 +89,7 @@ impl JobPlan {
                 Err(PlanFileError::Step {
                     step: i,
                     transition: step.transition.kind(),
-                    motion: Some((j, segment_name(&step.motions[j].segment))),
+                    motion: Some((j, step.motions[j].segment.name().to_owned())),
                     reason: "the motion collides with the scene (or what it carries or pushes \
                              does not end where the step's state has it)"
                         .into(),
@@ -194,7 +180,7 @@ impl JobPlan {
         let fail = |motion: Option<usize>, reason: String| PlanFileError::Step {
             step: i,
             transition: step.transition.kind(),
-            motion: motion.map(|j| (j, segment_name(&step.motions[j].segment))),
+            motion: motion.map(|j| (j, step.motions[j].segment.name().to_owned())),
             reason,
         };
         let (n_obs, n_strips) = (self.obstacles.len(), self.strips.len());
@@ -248,7 +234,7 @@ impl JobPlan {
                     Some(j),
                     format!(
                         "a {} motion cannot be {:?}",
-                        segment_name(&m.segment),
+                        m.segment.name(),
                         m.interpolation
                     ),
                 ));

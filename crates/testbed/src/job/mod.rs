@@ -273,6 +273,20 @@ pub fn time_path(path: &[Vec<f64>], limits: &[JointLimits]) -> Result<Vec<Knot>>
     Ok(traj.knots())
 }
 
+/// The tool point's distance travelled along `path` of `arm` at each waypoint (m,
+/// from 0): the wipe's arc length, as planned, timed and executed.
+pub(crate) fn tool_arc_lengths(bed: &Testbed, arm: ArmId, path: &[Vec<f64>]) -> Result<Vec<f64>> {
+    let a = bed.arm(arm);
+    let mut s = Vec::with_capacity(path.len());
+    let mut last: Option<nalgebra::Vector3<f64>> = None;
+    for q in path {
+        let p = a.model.link_pose(q, a.tool_link)?.translation.vector;
+        s.push(s.last().copied().unwrap_or(0.0) + last.map_or(0.0, |l| (p - l).norm()));
+        last = Some(p);
+    }
+    Ok(s)
+}
+
 /// Nominal time of the guarded descent or the lift over `d` metres of tool travel (s):
 /// the executor's minimum-jerk moves at 4 cm/s peak, at least 1 s.
 pub(crate) fn contact_move_time(d: f64) -> f64 {
@@ -369,16 +383,8 @@ impl JobPlan {
                         )
                     }
                     SegmentKind::Wipe { .. } => {
-                        let points: Vec<nalgebra::Vector3<f64>> = seg
-                            .path
-                            .iter()
-                            .map(|q| tool_at(q).map(|p| p.translation.vector))
-                            .collect::<Result<_>>()?;
-                        let mut s = vec![0.0];
-                        for w in points.windows(2) {
-                            s.push(s[s.len() - 1] + (w[1] - w[0]).norm());
-                        }
-                        let len = s[s.len() - 1];
+                        let s = tool_arc_lengths(bed, ArmId::Wiper, &seg.path)?;
+                        let len = s.last().copied().unwrap_or(0.0);
                         let v = settings.wipe_speed_m_s;
                         let mut times: Vec<f64> =
                             s.iter().map(|x| cruise_time(*x, len, v)).collect();
